@@ -19,10 +19,10 @@ import numpy as np
 
 
 def run_one(n_elem: int) -> dict:
-    from fem.assembly import assemble_model
-    from fem.case import Case
-    from fem.mesh import Mesh
-    from fem.model import build_model
+    from hullvib.assembly import assemble_model
+    from hullvib.case import Case
+    from hullvib.mesh import Mesh
+    from hullvib.model import build_model
 
     nx = int(np.sqrt(n_elem / 2))
     ny = max(int(n_elem / (2 * nx)), 1)

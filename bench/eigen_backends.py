@@ -47,7 +47,7 @@ def plate_problem(ndof_target: int, seed: int = 0):
 
 
 def run_case(ndof: int, solver: str, method: str) -> dict:
-    from fem.analyses.eigen import eigen_arpack, eigen_subspace, sturm_check
+    from hullvib.analyses.eigen import eigen_arpack, eigen_subspace, sturm_check
 
     K, M = plate_problem(ndof)
     tracemalloc.start()
@@ -82,7 +82,7 @@ def main(argv=None):
         print(json.dumps(run_case(int(args.case[0]), args.case[1], args.case[2])))
         return
 
-    from fem.linalg import available_solvers
+    from hullvib.linalg import available_solvers
 
     solvers = available_solvers()
     print(f"backends: {', '.join(solvers)}; {NMODES} modes; one subprocess per run")

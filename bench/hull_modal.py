@@ -1,6 +1,6 @@
 """Wall time and peak memory of ``hullvib run cases/tracked_hull/modal.toml`` at three mesh sizes.
 
-For each size the hull mesh is generated with ``fem.vehicles.tracked_hull`` into a temporary
+For each size the hull mesh is generated with ``hullvib.vehicles.tracked_hull`` into a temporary
 folder, next to a copy of cases/tracked_hull/model.toml whose mesh file points at it, and the
 modal case (25 modes) is run through the real command line in a child process. Peak memory is
 the child's maximum resident set size.
@@ -40,7 +40,7 @@ sys.stderr.write(r.stderr)
 
 def prepare_case(folder: str, size: float | None) -> tuple[str, dict]:
     """Write mesh, model.toml and modal.toml into ``folder``; return the modal case path and mesh counts."""
-    from fem.vehicles.tracked_hull import DEFAULT_SIZE, write_tracked_hull_mesh
+    from hullvib.vehicles.tracked_hull import DEFAULT_SIZE, write_tracked_hull_mesh
 
     mesh_path = os.path.join(folder, "tracked_hull.msh")
     t0 = time.perf_counter()
@@ -60,7 +60,7 @@ def prepare_case(folder: str, size: float | None) -> tuple[str, dict]:
 
 
 def run_case(case: str, out: str) -> dict:
-    cmd = [sys.executable, "-c", _CHILD, sys.executable, "-m", "fem.cli", "run", case, "--out", out]
+    cmd = [sys.executable, "-c", _CHILD, sys.executable, "-m", "hullvib.cli", "run", case, "--out", out]
     res = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
     head, _, rest = res.stdout.partition("\n")
     _, wall, peak_kb, rc = head.split()

@@ -57,8 +57,8 @@ modes = 25
 
 
 def run_one(path: str, method: str, solver: str) -> dict:
-    from fem.case import load_case
-    from fem.run import prepare, run_modal
+    from hullvib.case import load_case
+    from hullvib.run import prepare, run_modal
 
     case = load_case(path)
     case.data["analysis"]["method"] = method
@@ -82,7 +82,7 @@ def main() -> None:
     if a.one:
         print(json.dumps(run_one(*a.one)))
         return
-    from fem.linalg import available_solvers
+    from hullvib.linalg import available_solvers
 
     print(f"{'DOFs':>9} {'method':>9} {'solver':>8} {'assembly':>9} {'eigen':>8} {'sturm':>7} {'total':>8} "
           f"{'peak GiB':>8} {'f1 Hz':>9} {'f25 Hz':>9}")

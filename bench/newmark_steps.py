@@ -61,7 +61,7 @@ def pulse(t: float) -> np.ndarray:
 
 
 def child(size: str, path: str, steps: int, nmodes: int, outdir: str) -> dict:
-    from fem.analyses.newmark import NewmarkOptions, newmark_direct, rayleigh_damping
+    from hullvib.analyses.newmark import NewmarkOptions, newmark_direct, rayleigh_damping
 
     t0 = time.perf_counter()
     K, M, S, B = grid_model(GRID[size])
@@ -73,8 +73,8 @@ def child(size: str, path: str, steps: int, nmodes: int, outdir: str) -> dict:
         rec.update(factor_seconds=res.info["factor_seconds"], solver=res.info["solver"])
     else:
         import scipy.sparse.linalg as spla
-        from fem.analyses.modal_superposition import modal_superposition, rayleigh_modal_damping
-        from fem.analyses.newmark import _factorize
+        from hullvib.analyses.modal_superposition import modal_superposition, rayleigh_modal_damping
+        from hullvib.analyses.newmark import _factorize
 
         t1 = time.perf_counter()
         lu = _factorize(K)  # shift sigma = 0 (K is SPD: Dirichlet faces)

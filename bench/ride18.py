@@ -4,8 +4,8 @@ stepping per simulated 10 s at dt = 1 ms). Run: python bench/ride18.py"""
 import os
 import time
 
-from fem.case import load_case
-from fem.transient import prepare_transient, run_transient
+from hullvib.case import load_case
+from hullvib.transient import prepare_transient, run_transient
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 

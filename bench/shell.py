@@ -4,7 +4,7 @@ Three paths, each size and path in its own subprocess (peak RSS from
 ``resource.getrusage``):
 
 * ``kernels``: ``shell_mitc4_stiffness`` (ne, 24, 24) and ``shell_mitc4_lumped_mass`` (ne, 24);
-* ``assemble``: the same arrays, then ``fem.assembly._assemble_many`` (K, CSR) and
+* ``assemble``: the same arrays, then ``hullvib.assembly._assemble_many`` (K, CSR) and
   ``assemble_diagonal`` (M), i.e. what ``assemble_model`` does today;
 * ``fused``: ``_assemble_many`` with the quad group's element matrices replaced by
   ``shell_mitc4_assemble_blocks`` (computed straight into the 6x6 node blocks, no
@@ -58,8 +58,8 @@ class Stages:
 
 
 def assemble_fused(dof_maps, matrices, ndof, st: Stages):
-    """fem.assembly._assemble_many stage by stage (timed): pattern, fused fill, CSR."""
-    from fem.assembly import DOFS_PER_NODE, block_pattern, blocks_to_csr, fill_blocks
+    """hullvib.assembly._assemble_many stage by stage (timed): pattern, fused fill, CSR."""
+    from hullvib.assembly import DOFS_PER_NODE, block_pattern, blocks_to_csr, fill_blocks
 
     keys, inverse = st("K pattern (unique node pairs)", block_pattern, dof_maps, ndof // DOFS_PER_NODE)
     data = st("K fused element matrices -> blocks", fill_blocks, dof_maps, matrices, len(keys), inverse)
@@ -67,8 +67,8 @@ def assemble_fused(dof_maps, matrices, ndof, st: Stages):
 
 
 def run_one(n_elem: int, path: str) -> dict:
-    from fem.assembly import _assemble_many, assemble_diagonal, element_dof_map
-    from fem.elements.shell import shell_mitc4_assemble_blocks, shell_mitc4_lumped_mass, shell_mitc4_stiffness
+    from hullvib.assembly import _assemble_many, assemble_diagonal, element_dof_map
+    from hullvib.elements.shell import shell_mitc4_assemble_blocks, shell_mitc4_lumped_mass, shell_mitc4_stiffness
 
     X, conn = plate_mesh(n_elem)
     ne, ndof = len(conn), 6 * len(X)

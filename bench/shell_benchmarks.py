@@ -4,10 +4,10 @@ Runs every benchmark and prints Markdown tables; ``--write-docs`` replaces the p
 docs/elements.md between ``<!-- benchmarks:begin -->`` and ``<!-- benchmarks:end -->``.
 
 * Scordelis-Lo roof and both simply supported plates go through the real case-file
-  path: a mesh file and a TOML case in a temporary folder, ``fem.case.load_case``,
-  ``fem.run.prepare`` and ``run_static`` / ``run_modal``.
+  path: a mesh file and a TOML case in a temporary folder, ``hullvib.case.load_case``,
+  ``hullvib.run.prepare`` and ``run_static`` / ``run_modal``.
 * Pinched cylinder, twisted beam and clamped plate call the kernels directly
-  (``shell_mitc4_stiffness`` / ``shell_tria3_stiffness``, ``fem.assembly.assemble_csr``,
+  (``shell_mitc4_stiffness`` / ``shell_tria3_stiffness``, ``hullvib.assembly.assemble_csr``,
   scipy ``spsolve``).
 
 Run: python bench/shell_benchmarks.py [--write-docs] [--quick]
@@ -53,9 +53,9 @@ def solve(K, fixed, f):
 
 
 def kernel_stiffness(X, conn, t, E, nu, kind="quad"):
-    from fem.assembly import assemble_csr, element_dof_map
-    from fem.elements.shell import shell_mitc4_stiffness
-    from fem.elements.tria import shell_tria3_stiffness
+    from hullvib.assembly import assemble_csr, element_dof_map
+    from hullvib.elements.shell import shell_mitc4_stiffness
+    from hullvib.elements.tria import shell_tria3_stiffness
 
     kfun = shell_mitc4_stiffness if kind == "quad" else shell_tria3_stiffness
     return assemble_csr(element_dof_map(conn), kfun(X[conn], t, E, nu), 6 * len(X))
@@ -65,8 +65,8 @@ def run_case(folder, points, quads, point_sets, body: str, analysis: str):
     """Write mesh + TOML into ``folder``, run it through load_case / prepare / run_*; return the result."""
     import meshio
 
-    from fem.case import load_case
-    from fem.run import prepare, run_modal, run_static
+    from hullvib.case import load_case
+    from hullvib.run import prepare, run_modal, run_static
 
     meshio.Mesh(points, [("quad", quads)], cell_sets={"shell": [np.arange(len(quads))]},
                 point_sets={k: np.asarray(v) for k, v in point_sets.items()}).write(os.path.join(folder, "mesh.inp"))

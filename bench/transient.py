@@ -39,7 +39,7 @@ def main() -> None:
                 mesh = os.path.join(ROOT, "meshes", "tracked_hull.msh")
             else:
                 mesh = os.path.join(tmp, f"hull_{size}.msh")
-                subprocess.run([sys.executable, "-m", "fem.cli", "mesh", "tracked-hull", "--size", size, "--out", mesh,
+                subprocess.run([sys.executable, "-m", "hullvib.cli", "mesh", "tracked-hull", "--size", size, "--out", mesh,
                                 "--quiet"], check=True)
             with open(os.path.join(tmp, "model.toml"), "w") as fh:
                 fh.write(re.sub(r'file = ".*tracked_hull.msh"', f'file = "{mesh}"', model))
@@ -53,7 +53,7 @@ def main() -> None:
                 out = os.path.join(tmp, f"out_{size}_{method}")
                 t0 = time.perf_counter()
                 proc = subprocess.run([sys.executable, "-c",
-                                       "import resource, sys; from fem.cli import main; rc = main(sys.argv[1:]); "
+                                       "import resource, sys; from hullvib.cli import main; rc = main(sys.argv[1:]); "
                                        "print('PEAK', resource.getrusage(resource.RUSAGE_SELF).ru_maxrss); sys.exit(rc)",
                                        "run", path, "--out", out, "--quiet"], capture_output=True, text=True)
                 wall = time.perf_counter() - t0

@@ -127,7 +127,7 @@ def cmd_run(args) -> int:
                f"mass {info['total_mass_kg']:.6g} kg")
     if kind == "static":
         from .run import run_static
-        from post.report import write_static_outputs
+        from hullvib.post.report import write_static_outputs
 
         result = run_static(prep)
         write_static_outputs(folder, prep, result, info, t_start)
@@ -137,7 +137,7 @@ def cmd_run(args) -> int:
             _say(args, f"max von Mises stress {result.summary['max_von_mises_Pa'] / 1e6:.6g} MPa")
     elif kind == "modal":
         from .run import run_modal
-        from post.report import format_mode_table, write_modal_outputs
+        from hullvib.post.report import format_mode_table, write_modal_outputs
 
         result = run_modal(prep)
         write_modal_outputs(folder, prep, result, info, t_start)
@@ -147,11 +147,11 @@ def cmd_run(args) -> int:
             print(f"hullvib: warning: {sc['message']}", file=sys.stderr)
     else:
         from .transient import run_transient
-        from post.report import write_transient_outputs
+        from hullvib.post.report import write_transient_outputs
 
         progress = None
         if not args.quiet and sys.stdout.isatty():
-            from post.progress import ProgressBar
+            from hullvib.post.progress import ProgressBar
 
             progress = ProgressBar()
         result = run_transient(prep, progress=progress)
@@ -183,7 +183,7 @@ def cmd_info(args) -> int:
     if args.json:
         print(json.dumps(info, indent=2))
         return 0
-    from post.report import format_info
+    from hullvib.post.report import format_info
 
     print(format_info(info))
     return 0
@@ -205,7 +205,7 @@ def cmd_mesh(args) -> int:
 
 
 def cmd_mac(args) -> int:
-    from post.report import compare_modal_results
+    from hullvib.post.report import compare_modal_results
 
     text = compare_modal_results(args.results_a, args.results_b, args.out)
     _say(args, text)
@@ -213,7 +213,7 @@ def cmd_mac(args) -> int:
 
 
 def cmd_render(args) -> int:
-    from post.render import render_modes
+    from hullvib.post.render import render_modes
 
     out = args.out or os.path.join(args.results, "modes.png")
     modes = _parse_modes(args.modes)

@@ -33,7 +33,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from fem.errors import ModelError
+from hullvib.errors import ModelError
 
 try:  # optional backend
     from sksparse import cholmod as _cholmod

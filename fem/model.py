@@ -408,7 +408,7 @@ def _nonlinear_entry(case: Case, mesh: Mesh, entry: dict, key: str, kind: str, g
     """A [[springs]] or [[dampers]] entry with ``law = {...}`` acting along one global DOF.
 
     2-node cells (a, b) give the deflection u_b - u_a along ``dof``; node sets give
-    springs/dampers to ground with deflection u_a (see fem.elements.nonlinear_spring).
+    springs/dampers to ground with deflection u_a (see hullvib.elements.nonlinear_spring).
     """
     from .elements import nonlinear_spring as nls
 

@@ -4,7 +4,7 @@ Each nonlinear spring/damper acts along one global DOF d: a 2-node element (a, b
 deflection delta = u_b[d] - u_a[d], one to ground delta = u_a[d]. In full DOFs this is a
 sparse row D (ns, ndof); after constraint elimination delta = D_f u_f + D_p u_p with
 D_f = D T_f and D_p = D T_p, and the internal force is D_f^T F(delta)
-(fem.analyses.nonlinear_newmark).
+(hullvib.analyses.nonlinear_newmark).
 """
 
 from __future__ import annotations

@@ -39,7 +39,7 @@ from typing import Sequence
 import numpy as np
 from scipy.interpolate import CubicSpline, make_smoothing_spline
 
-from fem.errors import InputError
+from hullvib.errors import InputError
 
 __all__ = [
     "TerrainError",

@@ -2,7 +2,7 @@
 
 Formulation: total displacements of the free DOFs with the supported DOFs' motion moved
 to the right-hand side through the coupling blocks K_fp, C_fp, M_fp
-(:mod:`fem.analyses.newmark`). Supports with ``driven = "terrain"`` follow the ground
+(:mod:`hullvib.analyses.newmark`). Supports with ``driven = "terrain"`` follow the ground
 height under them in uz: support i at body position x_i meets ground point s at
 ``s = v t - start - (x_front - x_i)``, x_front the largest x of all driven supports.
 Tracks: a support with y > 0 runs on the left track, y < 0 on the right one.

@@ -6,7 +6,7 @@ import os
 
 import numpy as np
 
-from fem.io_utils import atomic_path
+from hullvib.io_utils import atomic_path
 
 from .spectra import amplitude_spectrum
 

@@ -19,8 +19,8 @@ import os
 
 import numpy as np
 
-from fem.errors import InputError
-from fem.io_utils import atomic_path
+from hullvib.errors import InputError
+from hullvib.io_utils import atomic_path
 
 VIEWS = ("iso", "side", "front", "top")
 # camera direction (from the focal point towards the camera) and view-up vector of each view
@@ -158,9 +158,9 @@ def _category(kind: str, name: str, suspension_sets) -> str:
 
 def _blocks_from_case(path: str):
     """(points, [(set name, kind, conn)], reference points) of the model of a case file."""
-    from fem.case import load_case
-    from fem.mesh import read_mesh
-    from fem.model import build_model
+    from hullvib.case import load_case
+    from hullvib.mesh import read_mesh
+    from hullvib.model import build_model
 
     case = load_case(path)
     mesh = read_mesh(case.resolve("mesh.file", case.data["mesh"]["file"]))
@@ -176,7 +176,7 @@ def _blocks_from_case(path: str):
 
 def _blocks_from_mesh(path: str):
     """The same from a mesh file: each cell in the largest named set that holds it."""
-    from fem.mesh import read_mesh
+    from hullvib.mesh import read_mesh
 
     mesh = read_mesh(path)
     blocks = []

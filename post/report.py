@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 
-from fem.errors import InputError
+from hullvib.errors import InputError
 
 from .tables import write_csv, write_json
 from .vtk import write_modes_vtu, write_mode_animations, write_static_vtu
@@ -125,7 +125,7 @@ def read_modal_result(folder: str):
 
 def compare_modal_results(folder_a: str, folder_b: str, out: str | None = None) -> str:
     """MAC matrix between two modal results on the same mesh; writes mac.csv and pairs.csv."""
-    from fem.analyses.modal_quantities import modal_assurance, pair_modes
+    from hullvib.analyses.modal_quantities import modal_assurance, pair_modes
 
     fa, sa, ma = read_modal_result(folder_a)
     fb, sb, mb = read_modal_result(folder_b)

@@ -8,7 +8,7 @@ Signals (probe columns of a transient run, absolute accelerations):
 
 Per signal: unweighted ``peak`` and ``rms``, the amplitude-spectrum peak frequency
 ``peak_frequency_hz`` (Hann window, above 0.5 Hz), and the ISO 2631-1:1997 metrics of
-:func:`post.iso2631.ride_metrics` on the frequency-weighted signal: ``a_w``,
+:func:`hullvib.post.iso2631.ride_metrics` on the frequency-weighted signal: ``a_w``,
 ``crest_factor``, ``vdv``, ``mtvv``, ``comfort`` (Annex C). Vertical translations use
 Wk (or ``ride.weighting``); rotations use the rotational weighting We (Table A.2, the
 standard's weighting for rx, ry, rz on a seat). The Annex C comfort label of a rotation is
@@ -22,7 +22,7 @@ import os
 
 import numpy as np
 
-from fem.errors import InputError
+from hullvib.errors import InputError
 
 from .iso2631 import ride_metrics
 from .spectra import amplitude_spectrum, dominant_frequency

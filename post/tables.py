@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from fem.io_utils import atomic_write_text
+from hullvib.io_utils import atomic_write_text
 
 
 def _clean(obj):

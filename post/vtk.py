@@ -12,7 +12,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from fem.io_utils import atomic_path, atomic_write_text
+from hullvib.io_utils import atomic_path, atomic_write_text
 
 _VTK_TYPE = {"beam": "line", "spring": "line", "quad": "quad", "tria": "triangle", "ground_spring": "vertex"}
 

@@ -1,6 +1,6 @@
 """Shared helpers for the case-level tests: write small meshes and case files, run the CLI.
 
-Meshes are written with :func:`fem.mesh.write_gmsh` (the project's own writer) into the
+Meshes are written with :func:`hullvib.mesh.write_gmsh` (the project's own writer) into the
 test's ``tmp_path``, so every test builds exactly the model it checks.
 """
 
@@ -26,10 +26,10 @@ rho = 7850.0
 
 
 def run_cli(*args, cwd=None, timeout=120) -> subprocess.CompletedProcess:
-    """Run ``python -m fem.cli ARGS`` and return the completed process (text output)."""
+    """Run ``python -m hullvib.cli ARGS`` and return the completed process (text output)."""
     env = dict(os.environ)
     env.setdefault("MPLBACKEND", "Agg")
-    return subprocess.run([sys.executable, "-m", "fem.cli", *map(str, args)], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "hullvib.cli", *map(str, args)], capture_output=True, text=True,
                           cwd=cwd, timeout=timeout, env=env)
 
 
@@ -43,7 +43,7 @@ def write_mesh(path, points, cells, cell_sets=None, node_sets=None) -> Path:
     cell_sets : dict name -> dict kind -> indices into ``cells[kind]``
     node_sets : dict name -> 0-based node indices
     """
-    from fem.mesh import Mesh, write_gmsh
+    from hullvib.mesh import Mesh, write_gmsh
 
     mesh = Mesh(points=np.asarray(points, float),
                 cells={k: np.asarray(v, np.int64) for k, v in cells.items()},

@@ -2,7 +2,7 @@
 no result files left behind.
 
 Every case is written into its own folder and all of them are run once, concurrently (each run is a
-separate ``python -m fem.cli`` process, most of whose time is start-up), by a module fixture; the
+separate ``python -m hullvib.cli`` process, most of whose time is start-up), by a module fixture; the
 parametrised tests then check one case each.
 """
 

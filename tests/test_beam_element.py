@@ -5,8 +5,8 @@ import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 
-from fem.assembly import assemble_csr, assemble_diagonal, element_dof_map
-from fem.elements.beam import (
+from hullvib.assembly import assemble_csr, assemble_diagonal, element_dof_map
+from hullvib.elements.beam import (
     HRZ_ROTARY_FACTOR,
     beam_end_forces,
     beam_geometry_problems,

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from conftest import EXAMPLES, REPO, run_cli
-from fem.case import SCHEMA
+from hullvib.case import SCHEMA
 
 EXAMPLE_NAMES = ["cantilever_modal", "frame_static", "spring_mass", "bicycle_bump"]
 QUIET = ("frame_static", "spring_mass")  # run with --quiet (an .msh and an .inp mesh)
@@ -163,7 +163,7 @@ def test_bicycle_transient_outputs(examples):
 
 
 def test_version_help_quiet(examples):
-    from fem import __version__
+    from hullvib import __version__
 
     version, _ = examples["version"]
     assert version.returncode == 0 and version.stdout.strip() == f"hullvib {__version__}"

@@ -1,7 +1,7 @@
 """Whole-model checks against closed forms (issue #2's measurements).
 
 Every model is written as a mesh + case file in ``tmp_path`` and solved through the public
-pipeline ``fem.case.load_case -> fem.run.prepare -> run_modal / run_static`` (or the CLI where
+pipeline ``hullvib.case.load_case -> hullvib.run.prepare -> run_modal / run_static`` (or the CLI where
 the brief asks for the CLI's numbers).
 """
 
@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from conftest import STEEL, line_mesh, run_cli, write_case, write_mesh
-from fem.case import load_case
-from fem.massprops import rigid_body_modes
-from fem.run import model_summary, prepare, run_modal, run_static
+from hullvib.case import load_case
+from hullvib.massprops import rigid_body_modes
+from hullvib.run import model_summary, prepare, run_modal, run_static
 
 E_STEEL, RHO_STEEL = 210e9, 7850.0
 

@@ -9,8 +9,8 @@ import pytest
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-from fem.analyses.eigen import default_shift, eigen_arpack, eigen_subspace, sturm_check
-from fem.analyses.modal_quantities import modal_assurance, pair_modes
+from hullvib.analyses.eigen import default_shift, eigen_arpack, eigen_subspace, sturm_check
+from hullvib.analyses.modal_quantities import modal_assurance, pair_modes
 
 
 def spring_chain_5():

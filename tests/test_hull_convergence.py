@@ -18,7 +18,7 @@ def _modes(tmp_path, size: float | None) -> np.ndarray:
     model = open(os.path.join(ROOT, "cases", "tracked_hull", "model.toml")).read()
     if size is not None:
         mesh = tmp_path / f"hull_{size}.msh"
-        subprocess.run([sys.executable, "-m", "fem.cli", "mesh", "tracked-hull", "--size", str(size), "--out",
+        subprocess.run([sys.executable, "-m", "hullvib.cli", "mesh", "tracked-hull", "--size", str(size), "--out",
                         str(mesh), "--quiet"], check=True)
         model = re.sub(r'file = ".*tracked_hull.msh"', f'file = "{mesh.as_posix()}"', model)
     else:
@@ -29,7 +29,7 @@ def _modes(tmp_path, size: float | None) -> np.ndarray:
     case = tmp_path / f"modal_{tag}.toml"
     case.write_text(f'include = "model_{tag}.toml"\n[analysis]\ntype = "modal"\nmodes = 10\n')
     out = tmp_path / f"out_{tag}"
-    proc = subprocess.run([sys.executable, "-m", "fem.cli", "run", str(case), "--out", str(out), "--quiet"],
+    proc = subprocess.run([sys.executable, "-m", "hullvib.cli", "run", str(case), "--out", str(out), "--quiet"],
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     return np.array(json.load(open(out / "summary.json"))["frequencies_hz"])

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from post.iso2631 import (
+from hullvib.post.iso2631 import (
     comfort_bands,
     comfort_label,
     ride_metrics,

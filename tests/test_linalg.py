@@ -8,8 +8,8 @@ import pytest
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-from fem.errors import ModelError
-from fem.linalg import (available_solvers, factorize, find_singular_dofs,
+from hullvib.errors import ModelError
+from hullvib.linalg import (available_solvers, factorize, find_singular_dofs,
                         negative_eigenvalue_count)
 
 
@@ -140,7 +140,7 @@ def test_block_right_hand_sides(solver, module):
     import scipy.sparse as sp
     import scipy.sparse.linalg as spla
 
-    from fem.linalg import factorize
+    from hullvib.linalg import factorize
 
     n = 200
     rng = np.random.default_rng(3)

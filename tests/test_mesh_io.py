@@ -1,4 +1,4 @@
-"""Mesh input: Abaqus .inp (*NSET / *ELSET), Gmsh 2.2 (fem.mesh.write_gmsh) and hand-written Gmsh 4.1 files
+"""Mesh input: Abaqus .inp (*NSET / *ELSET), Gmsh 2.2 (hullvib.mesh.write_gmsh) and hand-written Gmsh 4.1 files
 with named sets; node sets taken as the nodes of a cell set; duplicate cells merged."""
 
 from __future__ import annotations
@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from conftest import MESHES, STEEL, write_case, write_mesh
-from fem.case import load_case
-from fem.errors import InputError
-from fem.mesh import Mesh, read_mesh, write_gmsh
-from fem.run import prepare, run_static
+from hullvib.case import load_case
+from hullvib.errors import InputError
+from hullvib.mesh import Mesh, read_mesh, write_gmsh
+from hullvib.run import prepare, run_static
 
 ABAQUS = """*HEADING
 two beams and a quad, hand written

@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from fem.case import load_case
-from fem.run import prepare, run_modal
+from hullvib.case import load_case
+from hullvib.run import prepare, run_modal
 
 
 def _hullvib(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "fem.cli", *args], capture_output=True, text=True, cwd=cwd)
+    return subprocess.run([sys.executable, "-m", "hullvib.cli", *args], capture_output=True, text=True, cwd=cwd)
 
 
 # --------------------------------------------------------------- spring-supported rigid block
@@ -100,7 +100,7 @@ def test_effective_masses_sum_to_total_mass(tmp_path):
     K = red.project(prep.K, "f", "f").toarray()
     M = red.project(prep.M, "f", "f").toarray()
     w2, phi = scipy.linalg.eigh(K, M)
-    from fem.modes import classify_modes
+    from hullvib.modes import classify_modes
 
     table = classify_modes(prep, phi, w2, None, None)
     for col in ("eff_mass_x", "eff_mass_y", "eff_mass_z"):
@@ -108,7 +108,7 @@ def test_effective_masses_sum_to_total_mass(tmp_path):
 
 
 def test_sturm_check_flags_missing_mode(tmp_path):
-    from fem.analyses.eigen import sturm_check
+    from hullvib.analyses.eigen import sturm_check
 
     path = _block_case(tmp_path)
     prep = prepare(load_case(path))
@@ -171,7 +171,7 @@ def test_mac_command_pairs_arpack_and_subspace(tmp_path):
 
 def _free_box(folder) -> str:
     """A closed 1.2 x 0.8 x 0.5 m steel box of MITC4 quads (6 x 4 x 3 divisions), free in space."""
-    from fem.mesh import Mesh, write_gmsh
+    from hullvib.mesh import Mesh, write_gmsh
 
     nx, ny, nz = 6, 4, 3
     X, Y, Z = np.meshgrid(np.linspace(0, 1.2, nx + 1), np.linspace(0, 0.8, ny + 1), np.linspace(0, 0.5, nz + 1),

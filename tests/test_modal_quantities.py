@@ -10,7 +10,7 @@ import pytest
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-from fem.analyses.modal_quantities import (effective_modal_mass, effective_modal_mass_fractions,
+from hullvib.analyses.modal_quantities import (effective_modal_mass, effective_modal_mass_fractions,
                                            modal_assurance, pair_modes, participation_factors,
                                            rigid_body_mass, rigid_body_vectors, subspace_mac)
 

@@ -7,9 +7,9 @@ import pytest
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-from fem.errors import InputError, ModelError
-from fem.analyses.newmark import NewmarkOptions, newmark_direct, rayleigh_damping
-from fem.analyses.modal_superposition import modal_superposition, rayleigh_modal_damping
+from hullvib.errors import InputError, ModelError
+from hullvib.analyses.newmark import NewmarkOptions, newmark_direct, rayleigh_damping
+from hullvib.analyses.modal_superposition import modal_superposition, rayleigh_modal_damping
 
 
 def base_chain(n_free=30, k=2.0e5, m=5.0):

@@ -1,4 +1,4 @@
-"""Tests of the direct Newmark-beta integrator (fem.analyses.newmark)."""
+"""Tests of the direct Newmark-beta integrator (hullvib.analyses.newmark)."""
 
 import math
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from fem.errors import InputError, ModelError
-from fem.analyses.newmark import (
+from hullvib.errors import InputError, ModelError
+from hullvib.analyses.newmark import (
     NewmarkOptions,
     algorithmic_damping,
     check_stability,

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from fem.analyses.newmark import NewmarkOptions, newmark_direct
-from fem.analyses.nonlinear_newmark import NonlinearSystem, newmark_nonlinear, static_equilibrium
-from fem.elements.nonlinear_spring import NonlinearElements, make_damper_law, make_spring_law
-from fem.errors import ModelError
+from hullvib.analyses.newmark import NewmarkOptions, newmark_direct
+from hullvib.analyses.nonlinear_newmark import NonlinearSystem, newmark_nonlinear, static_equilibrium
+from hullvib.elements.nonlinear_spring import NonlinearElements, make_damper_law, make_spring_law
+from hullvib.errors import ModelError
 
 # 3-mass chain on a base: ground(p) -k0, c0- m1 -k1- m2 -k2- m3
 MASS = np.array([10.0, 5.0, 2.0])

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.interpolate import PchipInterpolator
 
-from fem.elements.nonlinear_spring import (
+from hullvib.elements.nonlinear_spring import (
     NonlinearElements,
     SpringOutOfRange,
     make_damper_law,

@@ -5,11 +5,11 @@ import os
 import numpy as np
 import pytest
 
-from fem.errors import InputError
+from hullvib.errors import InputError
 
 pytest.importorskip("pyvista")
 
-from post.render import VIEWS, _views, render_mesh  # noqa: E402
+from hullvib.post.render import VIEWS, _views, render_mesh  # noqa: E402
 
 HERE = os.path.dirname(__file__)
 FRAME = os.path.join(HERE, "..", "cases", "examples", "frame_static.toml")
@@ -56,8 +56,8 @@ def test_views():
 
 
 def test_render_modes_per_panel_views(tmp_path):
-    from fem.cli import main
-    from post.render import render_modes
+    from hullvib.cli import main
+    from hullvib.post.render import render_modes
 
     res = str(tmp_path / "plate")
     assert main(["run", PLATE, "--out", res, "--quiet"]) == 0

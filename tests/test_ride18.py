@@ -54,14 +54,14 @@ def hand_matrices(ks):
 
 
 def run_cli(case, out):
-    proc = subprocess.run([sys.executable, "-m", "fem.cli", "run", case, "--out", str(out), "-q"],
+    proc = subprocess.run([sys.executable, "-m", "hullvib.cli", "run", case, "--out", str(out), "-q"],
                           capture_output=True, text=True, cwd=ROOT)
     assert proc.returncode == 0, proc.stderr
     return out
 
 
 def test_mesh_is_deterministic(tmp_path):
-    from fem.vehicles.ride18 import write_ride18_mesh
+    from hullvib.vehicles.ride18 import write_ride18_mesh
 
     stats = write_ride18_mesh(str(tmp_path / "a.msh"))
     assert stats == {"nodes": 45, "elements": 29}

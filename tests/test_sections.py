@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from fem.elements.sections import section_properties
+from hullvib.elements.sections import section_properties
 
 
 def test_circle():

@@ -13,7 +13,7 @@ import pytest
 
 
 def _run(case, out):
-    proc = subprocess.run([sys.executable, "-m", "fem.cli", "run", str(case), "--out", str(out), "--quiet"],
+    proc = subprocess.run([sys.executable, "-m", "hullvib.cli", "run", str(case), "--out", str(out), "--quiet"],
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     return json.load(open(out / "summary.json"))

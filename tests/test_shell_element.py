@@ -5,15 +5,15 @@ import pytest
 import scipy.linalg as sl
 import scipy.sparse.linalg as sla
 
-from fem.assembly import assemble_csr, element_dof_map
-from fem.elements.shell import (
+from hullvib.assembly import assemble_csr, element_dof_map
+from hullvib.elements.shell import (
     shell_local_frame,
     shell_mitc4_lumped_mass,
     shell_mitc4_resultants,
     shell_mitc4_stiffness,
 )
-from fem.elements.tria import shell_tria3_lumped_mass, shell_tria3_resultants, shell_tria3_stiffness
-from fem.errors import InputError
+from hullvib.elements.tria import shell_tria3_lumped_mass, shell_tria3_resultants, shell_tria3_stiffness
+from hullvib.errors import InputError
 
 T, E, NU = 0.02, 2.0e11, 0.3
 
@@ -267,7 +267,7 @@ def test_input_errors():
 
 def _fused_vs_arrays(X, conn):
     """K from shell_mitc4_assemble_blocks and from the (ne, 24, 24) array path (dense)."""
-    from fem.elements.shell import shell_mitc4_assemble_blocks
+    from hullvib.elements.shell import shell_mitc4_assemble_blocks
 
     nn = len(X)
     keys = (conn[:, :, None] * nn + conn[:, None, :]).ravel()
@@ -304,7 +304,7 @@ def test_fused_block_assembly_with_more_than_62_elements_on_a_node():
     X = np.vstack([[0, 0, 0], ring1, ring2])
     i = np.arange(n)
     conn = np.c_[np.zeros(n, int), 1 + i, 1 + n + i, 1 + (i + 1) % n]
-    from fem.elements.shell import _block_colours
+    from hullvib.elements.shell import _block_colours
 
     nn = len(X)
     keys = (conn[:, :, None] * nn + conn[:, None, :]).ravel()
@@ -316,7 +316,7 @@ def test_fused_block_assembly_with_more_than_62_elements_on_a_node():
 
 
 def test_fused_block_assembly_input_errors():
-    from fem.elements.shell import shell_mitc4_assemble_blocks
+    from hullvib.elements.shell import shell_mitc4_assemble_blocks
 
     inv = np.arange(16).reshape(1, 4, 4)
     with pytest.raises(InputError):

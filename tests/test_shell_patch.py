@@ -1,6 +1,6 @@
 """Patch tests and benchmarks for the MITC4 and DKT/Allman shell elements.
 
-All systems are assembled here with fem.assembly and solved with scipy.
+All systems are assembled here with hullvib.assembly and solved with scipy.
 """
 
 import numpy as np
@@ -9,9 +9,9 @@ import scipy.linalg as sl
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 
-from fem.assembly import assemble_csr, assemble_diagonal, element_dof_map
-from fem.elements.shell import shell_mitc4_lumped_mass, shell_mitc4_resultants, shell_mitc4_stiffness
-from fem.elements.tria import shell_tria3_lumped_mass, shell_tria3_resultants, shell_tria3_stiffness
+from hullvib.assembly import assemble_csr, assemble_diagonal, element_dof_map
+from hullvib.elements.shell import shell_mitc4_lumped_mass, shell_mitc4_resultants, shell_mitc4_stiffness
+from hullvib.elements.tria import shell_tria3_lumped_mass, shell_tria3_resultants, shell_tria3_stiffness
 
 QUAD = (shell_mitc4_stiffness, shell_mitc4_resultants, shell_mitc4_lumped_mass)
 TRIA = (shell_tria3_stiffness, shell_tria3_resultants, shell_tria3_lumped_mass)

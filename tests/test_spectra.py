@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from post.spectra import amplitude_spectrum, dominant_frequency, signal_statistics
+from hullvib.post.spectra import amplitude_spectrum, dominant_frequency, signal_statistics
 
 DT = 1.5e-3
 N = 4000  # 6 s record, bin spacing 1/6 Hz

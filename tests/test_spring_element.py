@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from fem.assembly import assemble_csr, element_dof_map
-from fem.elements.spring import spring_stiffness, spring_to_ground_stiffness
+from hullvib.assembly import assemble_csr, element_dof_map
+from hullvib.elements.spring import spring_stiffness, spring_to_ground_stiffness
 
 
 def random_rotation(seed):

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from fem.errors import InputError
-from fem.terrain import (
+from hullvib.errors import InputError
+from hullvib.terrain import (
     Obstacle,
     ObstacleSequence,
     TableProfile,

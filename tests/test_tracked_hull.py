@@ -18,8 +18,8 @@ import time
 import numpy as np
 import pytest
 
-from fem.vehicles import tracked_hull as th
-from fem.vehicles.mesh_quality import quality_violations, shell_quality
+from hullvib.vehicles import tracked_hull as th
+from hullvib.vehicles.mesh_quality import quality_violations, shell_quality
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CASES = os.path.join(ROOT, "cases", "tracked_hull")
@@ -37,7 +37,7 @@ def hull():
 
 
 def _hullvib(*args):
-    cmd = [sys.executable, "-m", "fem.cli", *args]
+    cmd = [sys.executable, "-m", "hullvib.cli", *args]
     return subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
 
 
@@ -145,8 +145,8 @@ def test_committed_mesh_is_reproduced(tmp_path):
 
 
 def test_mass_and_cg():
-    from fem.case import load_case
-    from fem.run import prepare
+    from hullvib.case import load_case
+    from hullvib.run import prepare
 
     prep = prepare(load_case(os.path.join(CASES, "modal.toml")))
     mp = prep.massprops

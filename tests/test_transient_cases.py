@@ -16,7 +16,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def _run(case, out, *extra):
-    proc = subprocess.run([sys.executable, "-m", "fem.cli", "run", str(case), "--out", str(out), "--quiet", *extra],
+    proc = subprocess.run([sys.executable, "-m", "hullvib.cli", "run", str(case), "--out", str(out), "--quiet", *extra],
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     return json.load(open(os.path.join(out, "summary.json")))
@@ -115,7 +115,7 @@ def coarse_bump(tmp_path_factory):
     """The hull bump case on a coarser generated mesh (size 0.4 m), run through the CLI."""
     tmp = tmp_path_factory.mktemp("bump")
     mesh = tmp / "hull.msh"
-    subprocess.run([sys.executable, "-m", "fem.cli", "mesh", "tracked-hull", "--size", "0.4", "--out", str(mesh),
+    subprocess.run([sys.executable, "-m", "hullvib.cli", "mesh", "tracked-hull", "--size", "0.4", "--out", str(mesh),
                     "--quiet"], check=True)
     model = open(os.path.join(ROOT, "cases", "tracked_hull", "model.toml")).read()
     model = re.sub(r'file = ".*tracked_hull.msh"', 'file = "hull.msh"', model)
@@ -124,7 +124,7 @@ def coarse_bump(tmp_path_factory):
     bump = bump.replace("duration = 1.8", "duration = 0.9").replace("pvd_every = 20", "pvd_every = 100")
     # one extra probe on each wheel-ground node: its uz must start exactly at its own arrival time
     m = meshio.read(mesh)
-    from fem.mesh import mesh_from_meshio
+    from hullvib.mesh import mesh_from_meshio
 
     hull = mesh_from_meshio(m)
     ground = hull.nodes_of("wheel_ground")

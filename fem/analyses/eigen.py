@@ -1,6 +1,6 @@
 """Generalised symmetric eigenproblem ``K phi = omega^2 M phi`` for the lowest modes.
 
-Two solvers sharing the factorisation backends of :mod:`fem.linalg`:
+Two solvers sharing the factorisation backends of :mod:`hullvib.linalg`:
 
 * :func:`eigen_arpack` -- implicitly restarted Lanczos (ARPACK, via
   :func:`scipy.sparse.linalg.eigsh`) in shift-invert mode.
@@ -30,8 +30,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from threadpoolctl import threadpool_limits
 
-from fem.errors import ModelError
-from fem.linalg import factorize, negative_eigenvalue_count
+from hullvib.errors import ModelError
+from hullvib.linalg import factorize, negative_eigenvalue_count
 
 log = logging.getLogger(__name__)
 
@@ -180,7 +180,7 @@ def eigen_arpack(K, M, nmodes: int, shift: float | None = None, solver: str = "a
                  tol: float = 0.0, ncv: int | None = None, seed: int = 0):
     """Lowest ``nmodes`` eigenpairs by ARPACK Lanczos in shift-invert mode.
 
-    ``OPinv = (K - shift M)^-1`` is a LinearOperator over :func:`fem.linalg.factorize`, so the
+    ``OPinv = (K - shift M)^-1`` is a LinearOperator over :func:`hullvib.linalg.factorize`, so the
     factorisation backend is shared with the other solvers. BLAS is limited to one thread
     around ``eigsh`` (threadpoolctl): the Lanczos vectors are thin, threads only add overhead.
     When ``nmodes >= n - 1`` (ARPACK needs ``k < n - 1``) a dense solve is used instead.
@@ -193,7 +193,7 @@ def eigen_arpack(K, M, nmodes: int, shift: float | None = None, solver: str = "a
     shift : float, optional
         Spectral shift sigma (rad^2/s^2); default :func:`default_shift`.
     solver : str
-        Factorisation backend, see :func:`fem.linalg.factorize`.
+        Factorisation backend, see :func:`hullvib.linalg.factorize`.
     tol : float
         ARPACK relative tolerance (0 = machine precision).
     ncv : int, optional

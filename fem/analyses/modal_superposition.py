@@ -1,7 +1,7 @@
 """Modal superposition with Newmark-beta integration of the decoupled modal equations.
 
 With mass-normalised modes ``phi (nf, n)`` (``phi^T M phi = I``, ``phi^T K phi = diag(w^2)``)
-and ``u_f = phi q``, the equation of :func:`fem.analyses.newmark.newmark_direct` becomes
+and ``u_f = phi q``, the equation of :func:`hullvib.analyses.newmark.newmark_direct` becomes
 (Chopra, *Dynamics of Structures*, ch. 12; Bathe 1996, sec. 9.3)::
 
     q'' + 2 zeta w q' + w^2 q = phi^T (f - M_fp a_p - C_fp v_p - K_fp u_p)
@@ -27,8 +27,8 @@ import numpy as np
 import scipy.sparse as sp
 from numba import njit
 
-from fem.errors import InputError, ModelError
-from fem.analyses.newmark import (
+from hullvib.errors import InputError, ModelError
+from hullvib.analyses.newmark import (
     NewmarkOptions,
     TransientResult,
     _ForceHistory,
@@ -135,7 +135,7 @@ def modal_superposition(
     M : (nf, nf) sparse
         Mass over the free DOFs (normalisation, initial-condition projection).
     force, prescribed, K_fp, C_fp, M_fp, output_matrix, output_matrix_p
-        As in :func:`fem.analyses.newmark.newmark_direct`.
+        As in :func:`hullvib.analyses.newmark.newmark_direct`.
     modal_damping : float or (n,)
         Modal damping ratios ``zeta`` (see :func:`rayleigh_modal_damping`).
     u0, v0 : (nf,) or None

@@ -57,7 +57,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from fem.errors import InputError, ModelError
+from hullvib.errors import InputError, ModelError
 
 __all__ = [
     "NewmarkOptions",
@@ -337,16 +337,16 @@ def rayleigh_damping(K, M, alpha: float | None = None, beta: float | None = None
 def _factorize(A, solver: str = "auto"):
     """Factorise a sparse matrix; returns an object with ``.solve(b)``.
 
-    Uses :func:`fem.linalg.factorize` when available, else SciPy SuperLU.
+    Uses :func:`hullvib.linalg.factorize` when available, else SciPy SuperLU.
     """
     try:
-        from fem.linalg import factorize  # noqa: PLC0415
+        from hullvib.linalg import factorize  # noqa: PLC0415
     except ImportError:
         factorize = None
     if factorize is not None:
         return factorize(A, solver=solver)
     if solver not in ("auto", "superlu"):
-        raise InputError(f"solver {solver!r} unavailable (fem.linalg missing); use 'auto' or 'superlu'",
+        raise InputError(f"solver {solver!r} unavailable (hullvib.linalg missing); use 'auto' or 'superlu'",
                          key="analysis.solver")
     return spla.splu(sp.csc_matrix(A), permc_spec="MMD_AT_PLUS_A", options=dict(SymmetricMode=True))
 
@@ -458,7 +458,7 @@ def _solve_mass(M, rhs: np.ndarray, solver: str) -> np.ndarray:
     try:
         lu = _factorize(M, solver)
         x = lu.solve(rhs)
-    except (RuntimeError, ModelError) as exc:  # SuperLU "exactly singular" / fem.linalg zero pivot
+    except (RuntimeError, ModelError) as exc:  # SuperLU "exactly singular" / hullvib.linalg zero pivot
         raise ModelError(f"mass matrix singular at free DOFs ({exc}): remove massless DOFs first") from exc
     if not np.all(np.isfinite(x)):
         raise ModelError("mass matrix singular at free DOFs (non-finite initial acceleration)")
@@ -531,7 +531,7 @@ def newmark_direct(
         Initial total displacement and velocity (default 0). ``a0`` is the consistent
         ``M^{-1}(f0 - C v0 - K u0 - coupling0)``.
     solver : str
-        Passed to :func:`fem.linalg.factorize`.
+        Passed to :func:`hullvib.linalg.factorize`.
     progress : callable(step, nsteps) or None
         Called about every 1 % of the steps and at the end.
     omega_max : float or None

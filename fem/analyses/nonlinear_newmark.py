@@ -1,12 +1,12 @@
 """Newton-Raphson Newmark-beta integration with nonlinear scalar springs and dampers.
 
 Equation of motion over the free DOFs ``f`` (prescribed DOFs ``p`` as in
-:mod:`fem.analyses.newmark`)::
+:mod:`hullvib.analyses.newmark`)::
 
     M a + C v + K u + D_f^T F(D_f u + D_p u_p) + Dd_f^T F_d(Dd_f v + Dd_p v_p)
         = f(t) - M_fp a_p - C_fp v_p - K_fp u_p
 
-``F``/``F_d`` are the laws of :class:`fem.elements.nonlinear_spring.NonlinearElements`
+``F``/``F_d`` are the laws of :class:`hullvib.elements.nonlinear_spring.NonlinearElements`
 evaluated on the deflections (relative velocities) given by the sparse operators
 ``D`` (``Dd``); see that module for the sign convention.
 
@@ -40,7 +40,7 @@ Newton.
 Small systems (``nf <= DENSE_LIMIT``, or ``solver = "dense"``) run the whole step loop in
 a compiled (numba) kernel on dense matrices with a dense LU with partial pivoting, so
 the 18-DOF ride model costs a few microseconds per step; larger ones use sparse
-factorisations from :mod:`fem.linalg` in a Python loop. Both implement the same
+factorisations from :mod:`hullvib.linalg` in a Python loop. Both implement the same
 iteration and criteria.
 """
 
@@ -54,14 +54,14 @@ import numpy as np
 import scipy.sparse as sp
 from numba import njit
 
-from fem.elements.nonlinear_spring import (
+from hullvib.elements.nonlinear_spring import (
     LAW_HYDROGAS,
     LAW_POLYNOMIAL,
     LAW_TABLE,
     NonlinearElements,
     SpringOutOfRange,
 )
-from fem.errors import InputError, ModelError
+from hullvib.errors import InputError, ModelError
 
 from .newmark import (
     NewmarkOptions,
@@ -445,7 +445,7 @@ def _dense_or_sparse(nf: int, solver: str) -> bool:
 
 
 class _Tangent:
-    """Factorise and solve with a dense LU (small systems) or fem.linalg (sparse)."""
+    """Factorise and solve with a dense LU (small systems) or hullvib.linalg (sparse)."""
 
     def __init__(self, dense: bool, solver: str):
         self.dense = dense
@@ -467,7 +467,7 @@ class _Tangent:
                 raise ModelError("tangent stiffness is singular")
             self.lu = ("dense", lu, piv)
         else:
-            from fem.linalg import factorize
+            from hullvib.linalg import factorize
 
             try:
                 self.lu = ("sparse", factorize(sp.csr_matrix(A), solver=self.solver, check_singular=False), None)
@@ -617,7 +617,7 @@ def newmark_nonlinear(K, M, C, options: NewmarkOptions, system: NonlinearSystem,
     Parameters
     ----------
     K, M, C, options, force, prescribed, K_fp, C_fp, M_fp, output_matrix, output_matrix_p, u0, v0, progress
-        As for :func:`fem.analyses.newmark.newmark_direct` (``K``, ``C`` the linear parts).
+        As for :func:`hullvib.analyses.newmark.newmark_direct` (``K``, ``C`` the linear parts).
     system : NonlinearSystem
     tol_force, tol_disp : float
         Convergence tolerances (module docstring).
@@ -626,7 +626,7 @@ def newmark_nonlinear(K, M, C, options: NewmarkOptions, system: NonlinearSystem,
     newton : {"full", "modified"}
     solver : str
         "auto" (dense compiled kernel for ``nf <= 200``, else sparse), "dense", or a
-        :func:`fem.linalg.factorize` backend name (sparse Python loop).
+        :func:`hullvib.linalg.factorize` backend name (sparse Python loop).
     refactor_after : int
         Modified Newton: iterations after which the tangent is refreshed (see above).
 

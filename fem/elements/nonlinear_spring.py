@@ -41,7 +41,7 @@ Dampers (``make_damper_law``): ``{type = "linear", c = N s/m}`` (``F = c v``) an
 hydro-gas units).
 
 Every law also packs itself as ``(kind, params)`` (:meth:`SpringLaw.packed`) for the
-compiled step kernel of :mod:`fem.analyses.nonlinear_newmark`.
+compiled step kernel of :mod:`hullvib.analyses.nonlinear_newmark`.
 """
 
 from __future__ import annotations
@@ -52,7 +52,7 @@ import math
 
 import numpy as np
 
-from fem.errors import ModelError
+from hullvib.errors import ModelError
 
 __all__ = [
     "SpringLaw",

@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from fem.errors import InputError
+from hullvib.errors import InputError
 
 #: Reissner-Mindlin shear correction factor.
 SHEAR_CORRECTION = 5.0 / 6.0

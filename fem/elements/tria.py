@@ -21,8 +21,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from fem.errors import InputError
-from fem.elements.shell import (
+from hullvib.errors import InputError
+from hullvib.elements.shell import (
     DRILL_PENALTY_RATIO,
     _add_btdb,
     _as_property,
@@ -315,7 +315,7 @@ def shell_tria3_lumped_mass(xyz, thickness, rho, offset=None) -> np.ndarray:
 def shell_tria3_resultants(xyz, thickness, E, nu, u_e, offset=None) -> dict:
     """Stress resultants at the centroid of shell triangles.
 
-    Same keys and conventions as :func:`fem.elements.shell.shell_mitc4_resultants`
+    Same keys and conventions as :func:`hullvib.elements.shell.shell_mitc4_resultants`
     (``N``, ``M``, ``Q``, ``von_mises_top``, ``von_mises_bottom``, ``axes``);
     ``Q`` comes from moment equilibrium of the DKT moment field.
 

@@ -2,7 +2,7 @@
 Procedia Engineering 144, 2016, 1086-1093, Table 1) as a mesh with named sets.
 
 Frame: origin on the ground directly below the sprung-mass CG, x forward, y to the left,
-z up (right-handed); the left track is y > 0 (as :mod:`fem.transient` assigns tracks).
+z up (right-handed); the left track is y > 0 (as :mod:`hullvib.transient` assigns tracks).
 
 Nodes
 -----
@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fem.mesh import Mesh, write_gmsh
+from hullvib.mesh import Mesh, write_gmsh
 
 __all__ = ["write_ride18_mesh", "ride18_mesh", "STATION_X", "TRACK_Y", "SEAT_XY", "CG_HEIGHT"]
 

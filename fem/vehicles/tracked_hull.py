@@ -188,7 +188,7 @@ def build_tracked_hull(size: float = DEFAULT_SIZE) -> tuple[Mesh, dict]:
 
     Returns
     -------
-    mesh : fem.mesh.Mesh
+    mesh : hullvib.mesh.Mesh
     info : dict
         ``nodes``, ``elements``, ``dofs`` (6 per mesh node), ``size``, station and wheel positions.
     """

@@ -89,7 +89,7 @@ def square_plate(n: int = 16, a: float = 10.0) -> meshio.Mesh:
 
 
 def main() -> None:
-    from fem.mesh import Mesh, write_gmsh
+    from hullvib.mesh import Mesh, write_gmsh
 
     cantilever().write(os.path.join(HERE, "cantilever.inp"))
     spring_chain().write(os.path.join(HERE, "spring_chain.inp"))
