@@ -50,6 +50,9 @@ def _parser() -> argparse.ArgumentParser:
     d.add_argument("--scale", type=float, default=0.08, help="largest displacement as a fraction of the model size")
     d.add_argument("--view", default="iso", help="iso, side, front or top; comma-separated for one view per mode")
     d.add_argument("--quiet", "-q", action="store_true")
+
+    s = sub.add_parser("schema", help="print the case-file schema as JSON Schema (or its key tables as Markdown)")
+    s.add_argument("--markdown", action="store_true", help="the key tables of docs/case-files.md instead")
     return p
 
 
@@ -70,6 +73,8 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_mac(args)
         if args.command == "render":
             return cmd_render(args)
+        if args.command == "schema":
+            return cmd_schema(args)
     except InputError as exc:
         if not exc.file and getattr(args, "case", None):
             exc.file = args.case  # model errors (mechanism, singular K) belong to the case as a whole
@@ -223,6 +228,15 @@ def cmd_render(args) -> int:
         raise InputError(f"unknown view '{bad[0]}' (use iso, side, front or top)", key="--view")
     render_modes(args.results, modes, out, scale=args.scale, view=views[0] if len(views) == 1 else views)
     _say(args, f"wrote {out}")
+    return 0
+
+
+def cmd_schema(args) -> int:
+    import json
+
+    from .schema import json_schema, markdown_tables
+
+    print(markdown_tables() if args.markdown else json.dumps(json_schema(), indent=2))
     return 0
 
 
