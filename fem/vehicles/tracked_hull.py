@@ -54,6 +54,12 @@ ARM_LENGTH = 0.38           # road arm, pivot to wheel centre
 ARM_ANGLE_DEG = 30.0        # trailing arm inclined below the horizontal
 ARM_ELEMENTS = 2
 WHEEL_RADIUS = 0.32         # wheel centre to ground (road wheel + track pad)
+STRUT_HULL_Z = 0.5          # hull end of each station's strut (damper / bump stop): side-plate node nearest
+                            # to (wheel-centre x, side, this height); the strut acts vertically on the wheel
+
+# crew stations: the floor points the seats stand on
+DRIVER_FLOOR = (4.15, 0.7, 0.0)                        # belly under the driver's hatch
+TURRET_CREW = {"commander": (TURRET_X - 0.3, 0.85), "gunner": (TURRET_X - 0.3, -0.85)}   # on the slewing ring
 
 # masses tied to plate regions
 POWERPACK_MOUNTS = ((4.9, 0.95), (4.9, -0.95), (6.1, 0.95), (6.1, -0.95))   # (x, y) on the belly
@@ -337,6 +343,7 @@ def _assemble(hull_pts, shell_sets, X, Y, Z, size, nloop):
     stations = station_positions()
     wheel_x = {}
     springs: dict[str, list] = {"bushes": [], "tyres": []}
+    struts: dict[int, list] = {}
     wheel_centres = {"left": [], "right": []}
     ground = {"left": [], "right": []}
     for si, xs in enumerate(stations, start=1):
@@ -366,6 +373,10 @@ def _assemble(hull_pts, shell_sets, X, Y, Z, size, nloop):
             wheel_centres[side_name].append(w)
             ground[side_name].append(g)
             wheel_x[f"station_{si}_{side_name}"] = float(wc[0])
+            side_plate = select(on(y, y_arm))
+            hull_end = side_plate[np.argmin(np.hypot(x[side_plate] - wc[0], z[side_plate] - STRUT_HULL_Z))]
+            struts.setdefault(si, []).append([int(hull_end), int(w)])
+            node_sets[f"station_{si}_{side_name}_hull"] = np.array([hull_end])
             node_sets[f"station_{si}_{side_name}"] = np.array([g])
             node_sets[f"station_{si}_{side_name}_wheel"] = np.array([w])
             if si == 4 and side_name == "left":
@@ -405,11 +416,21 @@ def _assemble(hull_pts, shell_sets, X, Y, Z, size, nloop):
     d = np.hypot(x[roof_nodes] - (TURRET_X + RING_RADIUS), y[roof_nodes])
     node_sets["slewing_ring"] = roof_nodes[np.argmin(d)][None]
 
+    belly_pts = P[belly_nodes]
+    node_sets["crew_driver"] = belly_nodes[np.argmin(np.linalg.norm(belly_pts - np.asarray(DRIVER_FLOOR), axis=1))][None]
+    for crew, (cx, cy) in TURRET_CREW.items():
+        node_sets[f"crew_{crew}"] = ring[np.argmin(np.hypot(x[ring] - cx, y[ring] - cy))][None]
+
     points = np.concatenate([P] + extra)
     shell_names = list(shell_sets)
     quads = np.concatenate([shell_sets[n] for n in shell_names])
     line_names = sorted(lines) + sorted(springs)
     line_blocks = [np.concatenate(lines[n]) for n in sorted(lines)] + [np.array(springs[n]) for n in sorted(springs)]
+    # station struts (hull point, wheel centre) last, so the cells before them keep their numbers;
+    # one set per station and one for all
+    for si in sorted(struts):
+        line_names.append(f"struts_station_{si}")
+        line_blocks.append(np.array(struts[si]))
     line_cells = np.concatenate(line_blocks).astype(np.int64)
     cell_sets: dict[str, dict[str, np.ndarray]] = {}
     start = 0
@@ -420,6 +441,8 @@ def _assemble(hull_pts, shell_sets, X, Y, Z, size, nloop):
     for n, blk in zip(line_names, line_blocks):
         cell_sets[n] = {"line": np.arange(start, start + len(blk))}
         start += len(blk)
+    strut_sets = [cell_sets[f"struts_station_{si}"]["line"] for si in sorted(struts)]
+    cell_sets["struts"] = {"line": np.concatenate(strut_sets)}
     mesh = Mesh(points=points, cells={"quad": quads.astype(np.int64), "line": line_cells},
                 cell_sets=cell_sets, node_sets={k: np.asarray(v, np.int64) for k, v in node_sets.items()})
     info = {"nodes": int(len(points)), "elements": int(len(quads) + len(line_cells)),
