@@ -25,7 +25,8 @@ import json
 import math
 import re
 import sys
-from typing import Annotated, Any, Literal, Union
+import types
+from typing import Annotated, Any, Literal, Union, get_args, get_origin
 
 from pydantic import (BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, Tag, ValidationError,
                       WithJsonSchema, field_validator, model_validator)
@@ -325,7 +326,7 @@ class LinearDamperLaw(Table):
 class QuadraticDamperLaw(Table):
     """``law = {type = "quadratic", c = ...}``: F = c |v| v (turbulent orifice)."""
 
-    type: Literal["quadratic"] = _field("`\"quadratic\"`: F = c |v| v.")
+    type: Literal["quadratic"] = _field("`\"quadratic\"`: F = c \\|v\\| v.")
     c: float = _field("Damping coefficient, >= 0.", units="N s^2/m^2", ge=0)
 
 
@@ -964,11 +965,11 @@ def _type_text(info) -> str:
     if "x-type-text" in extra:
         return extra["x-type-text"]
     ann = info.annotation
-    args = [a for a in getattr(ann, "__args__", ()) if a is not type(None)]
-    base = args[0] if args and getattr(ann, "__origin__", None) is Union else ann
-    if getattr(base, "__origin__", None) is Literal:
+    args = [a for a in get_args(ann) if a is not type(None)]
+    base = args[0] if get_origin(ann) in (Union, types.UnionType) else ann
+    if get_origin(base) is Literal:
         return "string"
-    if getattr(base, "__origin__", None) is list or base is list:
+    if get_origin(base) is list or base is list:
         return "list of numbers"
     return {float: "number", int: "integer", str: "string", bool: "bool"}.get(base, "value")
 
@@ -1019,7 +1020,8 @@ def markdown_tables() -> str:
     return "\n\n".join(f"### {name}\n\n{_table_markdown(name, model)}" for name, model, _ in _doc_tables())
 
 
-_MARKER = re.compile(r"(<!-- schema: (?P<name>[\w.]+) -->\n)(?P<body>.*?)(\n<!-- /schema -->)", re.S)
+_MARKER = re.compile(r"(<!-- schema: (?P<name>[\w.]+) -->\n)(?P<body>(?:(?!<!-- schema: ).)*?)(<!-- /schema -->)",
+                     re.S)
 
 
 def render_docs(text: str) -> str:
@@ -1030,7 +1032,7 @@ def render_docs(text: str) -> str:
         name = m.group("name")
         if name not in models:
             raise KeyError(f"unknown schema table '{name}' in a docs marker")
-        return m.group(1) + _table_markdown(name, models[name]) + m.group(4)
+        return m.group(1) + _table_markdown(name, models[name]) + "\n" + m.group(4)
     return _MARKER.sub(fill, text)
 
 
