@@ -68,7 +68,8 @@ def assemble_fused(dof_maps, matrices, ndof, st: Stages):
 
 def run_one(n_elem: int, path: str) -> dict:
     from hullvib.assembly import _assemble_many, assemble_diagonal, element_dof_map
-    from hullvib.elements.shell import shell_mitc4_assemble_blocks, shell_mitc4_lumped_mass, shell_mitc4_stiffness
+    from hullvib.elements.block_assembly import shell_mitc4_assemble_blocks
+    from hullvib.elements.mitc4 import shell_mitc4_lumped_mass, shell_mitc4_stiffness
 
     X, conn = plate_mesh(n_elem)
     ne, ndof = len(conn), 6 * len(X)

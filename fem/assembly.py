@@ -61,7 +61,7 @@ def assemble_model(model) -> tuple[sp.csr_matrix, sp.csr_matrix]:
 
     One batched kernel call per element kind, one COO -> CSR step per matrix.
     """
-    from .elements import beam, shell, spring, tria
+    from .elements import beam, block_assembly, mitc4, spring, tria
 
     ndof = model.ndof
     P = model.points
@@ -79,8 +79,8 @@ def assemble_model(model) -> tuple[sp.csr_matrix, sp.csr_matrix]:
         elif kind == "quad":
             xyz = P[g.conn]
             # fused: element matrices go straight into the global block pattern (no (ne, 24, 24) array)
-            ke = functools.partial(shell.shell_mitc4_assemble_blocks, xyz, p["thickness"], p["E"], p["nu"], p["offset"])
-            me = shell.shell_mitc4_lumped_mass(xyz, p["thickness"], p["rho"], p["offset"])
+            ke = functools.partial(block_assembly.shell_mitc4_assemble_blocks, xyz, p["thickness"], p["E"], p["nu"], p["offset"])
+            me = mitc4.shell_mitc4_lumped_mass(xyz, p["thickness"], p["rho"], p["offset"])
         elif kind == "tria":
             xyz = P[g.conn]
             ke = tria.shell_tria3_stiffness(xyz, p["thickness"], p["E"], p["nu"], p["offset"])

@@ -6,12 +6,8 @@ import scipy.linalg as sl
 import scipy.sparse.linalg as sla
 
 from hullvib.assembly import assemble_csr, element_dof_map
-from hullvib.elements.shell import (
-    shell_local_frame,
-    shell_mitc4_lumped_mass,
-    shell_mitc4_resultants,
-    shell_mitc4_stiffness,
-)
+from hullvib.elements.flat_shell import shell_local_frame
+from hullvib.elements.mitc4 import shell_mitc4_lumped_mass, shell_mitc4_resultants, shell_mitc4_stiffness
 from hullvib.elements.tria import shell_tria3_lumped_mass, shell_tria3_resultants, shell_tria3_stiffness
 from hullvib.errors import InputError
 
@@ -267,7 +263,7 @@ def test_input_errors():
 
 def _fused_vs_arrays(X, conn):
     """K from shell_mitc4_assemble_blocks and from the (ne, 24, 24) array path (dense)."""
-    from hullvib.elements.shell import shell_mitc4_assemble_blocks
+    from hullvib.elements.block_assembly import shell_mitc4_assemble_blocks
 
     nn = len(X)
     keys = (conn[:, :, None] * nn + conn[:, None, :]).ravel()
@@ -304,19 +300,19 @@ def test_fused_block_assembly_with_more_than_62_elements_on_a_node():
     X = np.vstack([[0, 0, 0], ring1, ring2])
     i = np.arange(n)
     conn = np.c_[np.zeros(n, int), 1 + i, 1 + n + i, 1 + (i + 1) % n]
-    from hullvib.elements.shell import _block_colours
+    from hullvib.elements.block_assembly import block_colours
 
     nn = len(X)
     keys = (conn[:, :, None] * nn + conn[:, None, :]).ravel()
     inverse = np.unique(keys, return_inverse=True)[1].reshape(-1, 4, 4)
-    colours = _block_colours(inverse)
+    colours = block_colours(inverse)
     assert len(np.unique(colours[:62])) == 62 and np.all(colours[62:] == 62)
     K, ref = _fused_vs_arrays(X, conn)
     assert np.abs(K - ref).max() < 1e-13 * np.abs(ref).max()
 
 
 def test_fused_block_assembly_input_errors():
-    from hullvib.elements.shell import shell_mitc4_assemble_blocks
+    from hullvib.elements.block_assembly import shell_mitc4_assemble_blocks
 
     inv = np.arange(16).reshape(1, 4, 4)
     with pytest.raises(InputError):

@@ -10,7 +10,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 
 from hullvib.assembly import assemble_csr, assemble_diagonal, element_dof_map
-from hullvib.elements.shell import shell_mitc4_lumped_mass, shell_mitc4_resultants, shell_mitc4_stiffness
+from hullvib.elements.mitc4 import shell_mitc4_lumped_mass, shell_mitc4_resultants, shell_mitc4_stiffness
 from hullvib.elements.tria import shell_tria3_lumped_mass, shell_tria3_resultants, shell_tria3_stiffness
 
 QUAD = (shell_mitc4_stiffness, shell_mitc4_resultants, shell_mitc4_lumped_mass)

@@ -12,7 +12,7 @@ from ..assembly import element_dof_map
 
 def element_results(model, U: np.ndarray, chunk: int = 200_000) -> dict[str, dict[str, np.ndarray]]:
     """Cell data for every element group of ``model`` given full displacements ``U`` (nn, 6)."""
-    from . import beam, shell, spring, tria
+    from . import beam, mitc4, spring, tria
 
     u = U.ravel()
     P = model.points
@@ -24,7 +24,7 @@ def element_results(model, U: np.ndarray, chunk: int = 200_000) -> dict[str, dic
             sl = slice(s, min(s + chunk, g.n))
             ue = u[element_dof_map(g.conn[sl])]
             if kind == "quad":
-                r = shell.shell_mitc4_resultants(P[g.conn[sl]], p["thickness"][sl], p["E"][sl], p["nu"][sl], ue,
+                r = mitc4.shell_mitc4_resultants(P[g.conn[sl]], p["thickness"][sl], p["E"][sl], p["nu"][sl], ue,
                                                  p["offset"][sl])
             elif kind == "tria":
                 r = tria.shell_tria3_resultants(P[g.conn[sl]], p["thickness"][sl], p["E"][sl], p["nu"][sl], ue,

@@ -13,6 +13,8 @@ Formulation (see docs/elements.md):
   the triangle counterpart of Ibrahimbegovic, Taylor & Wilson (1990).
 * Offset: rigid link along e3 from the node plane to the mid-surface.
 
+Frame, rigid links, material and lumping come from :mod:`hullvib.elements.flat_shell`.
+
 Node DOFs ux, uy, uz, rx, ry, rz (global), element DOF ``6*a + j``.
 """
 
@@ -21,26 +23,39 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from hullvib.errors import InputError
-from hullvib.elements.shell import (
+from hullvib.elements.flat_shell import (
     DRILL_PENALTY_RATIO,
-    _add_btdb,
-    _as_property,
-    _check_material,
-    _check_xyz,
-    _element_geometry,
-    _global_to_flat,
-    _lumped,
-    _plane_stress,
-    _rigid_link_and_rotate,
-    _von_mises,
+    ELEMENTS_PER_CHUNK,
+    flat_shell_lumped_mass,
+    flat_shell_resultants,
+    flat_shell_stiffness,
+    global_to_flat,
+    plane_stress_matrix,
+    rigid_link_and_rotate,
 )
 
-_CHUNK = 512
 # 3-point mid-side rule (exact for quadratics), area coordinates
 _MID = np.array([[0.5, 0.5, 0.0], [0.0, 0.5, 0.5], [0.5, 0.0, 0.5]])
 _EDGE_I = np.array([0, 1, 2])
 _EDGE_J = np.array([1, 2, 0])
+
+
+@njit(cache=True)
+def _add_btdb(K, B, D, map_, nrow, ncol, w, BD):
+    """K[map, map] += w * B^T D B (B: nrow x ncol, D: nrow x nrow)."""
+    for i in range(nrow):
+        for c in range(ncol):
+            s = 0.0
+            for k in range(nrow):
+                s += D[i, k] * B[k, c]
+            BD[i, c] = s * w
+    for r in range(ncol):
+        for c in range(ncol):
+            s = 0.0
+            for k in range(nrow):
+                s += B[k, r] * BD[k, c]
+            K[map_[r], map_[c]] += s
+
 
 
 @njit(cache=True)
@@ -166,8 +181,8 @@ def _t3_work():
 @njit(cache=True)
 def _t3_flat_stiffness(xl, t, E, nu, K, work, mmap, pmap):
     L, Lx, Ly, dNx, dNy, H, Bm, g, Bb, BD, Dm, Db = work
-    _plane_stress(E, nu, t, Dm)
-    _plane_stress(E, nu, t * t * t / 12.0, Db)
+    plane_stress_matrix(E, nu, t, Dm)
+    plane_stress_matrix(E, nu, t * t * t / 12.0, Db)
     A = _t3_linear(xl, Lx, Ly)
     _t3_dkt_H(xl, H)
     w = A / 3.0
@@ -191,33 +206,33 @@ def _t3_flat_stiffness(xl, t, E, nu, K, work, mmap, pmap):
 @njit(cache=True, parallel=True)
 def _t3_stiffness_kernel(R, xl, z, t, E, nu, mmap, pmap, out):
     ne = xl.shape[0]
-    nchunk = (ne + _CHUNK - 1) // _CHUNK
+    nchunk = (ne + ELEMENTS_PER_CHUNK - 1) // ELEMENTS_PER_CHUNK
     for ic in prange(nchunk):
         work = _t3_work()
         Kf = np.empty((18, 18))
-        for e in range(ic * _CHUNK, min(ne, (ic + 1) * _CHUNK)):
+        for e in range(ic * ELEMENTS_PER_CHUNK, min(ne, (ic + 1) * ELEMENTS_PER_CHUNK)):
             Kf[:, :] = 0.0
             _t3_flat_stiffness(xl[e], t[e], E[e], nu[e], Kf, work, mmap, pmap)
-            _rigid_link_and_rotate(Kf, z[e], R[e], 3, out[e])
+            rigid_link_and_rotate(Kf, z[e], R[e], 3, out[e])
 
 
 @njit(cache=True)
 def _t3_resultant_kernel(R, xl, z, t, E, nu, u, mmap, pmap, Nout, Mout, Qout):
     ne = xl.shape[0]
-    nchunk = (ne + _CHUNK - 1) // _CHUNK
+    nchunk = (ne + ELEMENTS_PER_CHUNK - 1) // ELEMENTS_PER_CHUNK
     for ic in range(nchunk):
         L, Lx, Ly, dNx, dNy, H, Bm, g, Bb, BD, Dm, Db = _t3_work()
         d = np.empty(18)
         dm = np.empty(9)
         dp = np.empty(9)
-        for e in range(ic * _CHUNK, min(ne, (ic + 1) * _CHUNK)):
-            _global_to_flat(u[e], z[e], R[e], 3, d)
+        for e in range(ic * ELEMENTS_PER_CHUNK, min(ne, (ic + 1) * ELEMENTS_PER_CHUNK)):
+            global_to_flat(u[e], z[e], R[e], 3, d)
             for c in range(9):
                 dm[c] = d[mmap[c]]
                 dp[c] = d[pmap[c]]
             xe = xl[e]
-            _plane_stress(E[e], nu[e], t[e], Dm)
-            _plane_stress(E[e], nu[e], t[e] ** 3 / 12.0, Db)
+            plane_stress_matrix(E[e], nu[e], t[e], Dm)
+            plane_stress_matrix(E[e], nu[e], t[e] ** 3 / 12.0, Db)
             _t3_linear(xe, Lx, Ly)
             _t3_dkt_H(xe, H)
             for a in range(3):
@@ -260,12 +275,6 @@ def _t3_resultant_kernel(R, xl, z, t, E, nu, u, mmap, pmap, Nout, Mout, Qout):
             Qout[e, 1] = Mx[2] + My[1]
 
 
-def _t3_maps():
-    mmap = np.array([6 * a + j for a in range(3) for j in (0, 1, 5)], dtype=np.int64)
-    pmap = np.array([6 * a + j for a in range(3) for j in (2, 3, 4)], dtype=np.int64)
-    return mmap, pmap
-
-
 def shell_tria3_stiffness(xyz, thickness, E, nu, offset=None) -> np.ndarray:
     """Stiffness matrices of 3-node flat shell triangles (DKT + Allman drilling membrane).
 
@@ -282,16 +291,7 @@ def shell_tria3_stiffness(xyz, thickness, E, nu, offset=None) -> np.ndarray:
     (ne, 18, 18) float
         Global stiffness, DOF ``6*a + j`` (ux, uy, uz, rx, ry, rz).
     """
-    xyz = _check_xyz(xyz, 3)
-    ne = xyz.shape[0]
-    t, E, nu, off = _check_material(ne, thickness, E, nu, offset)
-    out = np.empty((ne, 18, 18))
-    if ne == 0:
-        return out
-    R, xl, z, _ = _element_geometry(xyz, off)
-    mmap, pmap = _t3_maps()
-    _t3_stiffness_kernel(R, xl, z, t, E, nu, mmap, pmap, out)
-    return out
+    return flat_shell_stiffness(xyz, 3, thickness, E, nu, offset, _t3_stiffness_kernel)
 
 
 def shell_tria3_lumped_mass(xyz, thickness, rho, offset=None) -> np.ndarray:
@@ -301,21 +301,13 @@ def shell_tria3_lumped_mass(xyz, thickness, rho, offset=None) -> np.ndarray:
     three rotations (isotropic, frame invariant, includes the drilling inertia).
     The offset's mass coupling is neglected.
     """
-    xyz = _check_xyz(xyz, 3)
-    ne = xyz.shape[0]
-    t = _as_property(thickness, ne, "thickness")
-    rho = _as_property(rho, ne, "rho")
-    off = np.zeros(ne) if offset is None else _as_property(offset, ne, "offset", positive=False)
-    if ne == 0:
-        return np.empty((0, 18))
-    _, _, _, area = _element_geometry(xyz, off)
-    return _lumped(area, t, rho, 3)
+    return flat_shell_lumped_mass(xyz, 3, thickness, rho, offset)
 
 
 def shell_tria3_resultants(xyz, thickness, E, nu, u_e, offset=None) -> dict:
     """Stress resultants at the centroid of shell triangles.
 
-    Same keys and conventions as :func:`hullvib.elements.shell.shell_mitc4_resultants`
+    Same keys and conventions as :func:`hullvib.elements.mitc4.shell_mitc4_resultants`
     (``N``, ``M``, ``Q``, ``von_mises_top``, ``von_mises_bottom``, ``axes``);
     ``Q`` comes from moment equilibrium of the DKT moment field.
 
@@ -327,19 +319,4 @@ def shell_tria3_resultants(xyz, thickness, E, nu, u_e, offset=None) -> dict:
         Global element displacements.
     offset : (ne,) float, optional
     """
-    xyz = _check_xyz(xyz, 3)
-    ne = xyz.shape[0]
-    t, E, nu, off = _check_material(ne, thickness, E, nu, offset)
-    u = np.ascontiguousarray(u_e, dtype=float)
-    if u.shape != (ne, 18):
-        raise InputError(f"element displacements must have shape ({ne}, 18), got {u.shape}")
-    Nr, Mr, Qr = np.zeros((ne, 3)), np.zeros((ne, 3)), np.zeros((ne, 2))
-    R = np.zeros((ne, 3, 3))
-    if ne:
-        R, xl, z, _ = _element_geometry(xyz, off)
-        mmap, pmap = _t3_maps()
-        _t3_resultant_kernel(R, xl, z, t, E, nu, u, mmap, pmap, Nr, Mr, Qr)
-    return {"N": Nr, "M": Mr, "Q": Qr,
-            "von_mises_top": _von_mises(Nr, Mr, t, 1.0),
-            "von_mises_bottom": _von_mises(Nr, Mr, t, -1.0),
-            "axes": R}
+    return flat_shell_resultants(xyz, 3, thickness, E, nu, u_e, offset, _t3_resultant_kernel)

@@ -1,0 +1,417 @@
+"""MITC4 four-node shell element with a drilling rotation (flat facet + warping correction).
+
+Formulation (see docs/elements.md for the full description):
+
+* Bending and transverse shear: Reissner-Mindlin plate with the MITC4 assumed
+  covariant transverse shear strain tied at the edge midpoints (Dvorkin & Bathe,
+  Eng. Comput. 1, 1984; Bathe & Dvorkin, IJNME 21, 1985), 2x2 Gauss.
+* Membrane with a true drilling rotation: Allman-type quadratic in-plane field
+  driven by the drilling rotations plus the Hughes-Brezzi skew-symmetric
+  penalty term (Hughes & Brezzi, CMAME 72, 1989; Ibrahimbegovic, Taylor &
+  Wilson, IJNME 30, 1990). 3x3 Gauss for the strain energy (2x2 leaves a
+  spurious mode on rectangles), 1-point for the penalty term.
+* Warped quads: the element is formed on its mean plane and connected to the
+  real nodes (and to the offset mid-surface) by rigid links along the normal
+  (Taylor's / MacNeal's rigid-link warping correction, MacNeal, Finite Elements:
+  Their Design and Performance, 1994, ch. 6), which keeps rigid-body motion
+  exactly stress free.
+
+Node DOFs are ux, uy, uz, rx, ry, rz in global axes, element DOF ``6*a + j``.
+Frame, rigid links, material and lumping come from :mod:`hullvib.elements.flat_shell`;
+:func:`hullvib.elements.block_assembly.shell_mitc4_assemble_blocks` adds the same matrices
+straight into the 6x6 node blocks of a global pattern (no (ne, 24, 24) array).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from hullvib.elements.flat_shell import (
+    DRILL_PENALTY_RATIO,
+    ELEMENTS_PER_CHUNK,
+    flat_shell_lumped_mass,
+    flat_shell_resultants,
+    flat_shell_stiffness,
+    global_to_flat,
+    plane_stress_matrix,
+    rigid_link_and_rotate,
+)
+
+#: Reissner-Mindlin shear correction factor.
+SHEAR_CORRECTION = 5.0 / 6.0
+
+_GP = 1.0 / np.sqrt(3.0)
+_XI_NODE = np.array([-1.0, 1.0, 1.0, -1.0])
+_ETA_NODE = np.array([-1.0, -1.0, 1.0, 1.0])
+_G3_POINT = np.array([-np.sqrt(0.6), 0.0, np.sqrt(0.6)])
+_G3_WEIGHT = np.array([5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0])
+
+
+# ----------------------------------------------------------------------------------
+# MITC4 flat element kernels
+# ----------------------------------------------------------------------------------
+@njit(cache=True, inline='always')
+def _q4_point(xi, eta, xl, N, dx, dy, jac):
+    """Bilinear shape functions, Cartesian derivatives; jac = [x_xi, y_xi, x_eta, y_eta, det]."""
+    x_xi = 0.0
+    y_xi = 0.0
+    x_eta = 0.0
+    y_eta = 0.0
+    for a in range(4):
+        sa = _XI_NODE[a]
+        ta = _ETA_NODE[a]
+        N[a] = 0.25 * (1.0 + sa * xi) * (1.0 + ta * eta)
+        dxi = 0.25 * sa * (1.0 + ta * eta)
+        deta = 0.25 * ta * (1.0 + sa * xi)
+        dx[a] = dxi
+        dy[a] = deta
+        x_xi += dxi * xl[a, 0]
+        y_xi += dxi * xl[a, 1]
+        x_eta += deta * xl[a, 0]
+        y_eta += deta * xl[a, 1]
+    det = x_xi * y_eta - y_xi * x_eta
+    for a in range(4):
+        dxi = dx[a]
+        deta = dy[a]
+        dx[a] = (y_eta * dxi - y_xi * deta) / det
+        dy[a] = (-x_eta * dxi + x_xi * deta) / det
+    jac[0] = x_xi
+    jac[1] = y_xi
+    jac[2] = x_eta
+    jac[3] = y_eta
+    jac[4] = det
+
+
+@njit(cache=True, inline='always')
+def _edge_term(values, i, j, v):
+    """Edge (i, j) drilling term: +v on node j (theta_j), -v on node i (theta_i)."""
+    values[j] += v
+    values[i] -= v
+
+
+@njit(cache=True, inline='always')
+def _q4_drill(xi, eta, xl, jac, Nu, Nv, Nux, Nuy, Nvx, Nvy):
+    """Allman-type drilling shape functions (Ibrahimbegovic et al. 1990, eq. 7).
+
+    u += sum_k M_k l_k/8 (th_j - th_i) n_k over the edges k = (i, j), M_k the
+    serendipity mid-side functions, n_k the outward edge normal.
+    """
+    x_xi, y_xi, x_eta, y_eta, det = jac[0], jac[1], jac[2], jac[3], jac[4]
+    for a in range(4):
+        Nu[a] = 0.0
+        Nv[a] = 0.0
+        Nux[a] = 0.0
+        Nuy[a] = 0.0
+        Nvx[a] = 0.0
+        Nvy[a] = 0.0
+    for k in range(4):
+        if k == 0:
+            M = 0.5 * (1.0 - xi * xi) * (1.0 - eta)
+            Mxi = -xi * (1.0 - eta)
+            Meta = -0.5 * (1.0 - xi * xi)
+        elif k == 1:
+            M = 0.5 * (1.0 + xi) * (1.0 - eta * eta)
+            Mxi = 0.5 * (1.0 - eta * eta)
+            Meta = -(1.0 + xi) * eta
+        elif k == 2:
+            M = 0.5 * (1.0 - xi * xi) * (1.0 + eta)
+            Mxi = -xi * (1.0 + eta)
+            Meta = 0.5 * (1.0 - xi * xi)
+        else:
+            M = 0.5 * (1.0 - xi) * (1.0 - eta * eta)
+            Mxi = -0.5 * (1.0 - eta * eta)
+            Meta = -(1.0 - xi) * eta
+        Mx = (y_eta * Mxi - y_xi * Meta) / det
+        My = (-x_eta * Mxi + x_xi * Meta) / det
+        i = k
+        j = (k + 1) % 4
+        cu = (xl[j, 1] - xl[i, 1]) * 0.125
+        cv = (xl[i, 0] - xl[j, 0]) * 0.125
+        _edge_term(Nu, i, j, M * cu)
+        _edge_term(Nv, i, j, M * cv)
+        _edge_term(Nux, i, j, Mx * cu)
+        _edge_term(Nuy, i, j, My * cu)
+        _edge_term(Nvx, i, j, Mx * cv)
+        _edge_term(Nvy, i, j, My * cv)
+
+
+@njit(cache=True, inline='always')
+def _q4_membrane_B(N, dx, dy, Nux, Nuy, Nvx, Nvy, Bm, g):
+    """Membrane strain rows Bm (3, 12) and penalty row g (12,) = skew(grad u) - theta.
+
+    Local membrane DOF order per node: u, v, theta_z.
+    """
+    for a in range(4):
+        c = 3 * a
+        Bm[0, c] = dx[a]
+        Bm[0, c + 1] = 0.0
+        Bm[0, c + 2] = Nux[a]
+        Bm[1, c] = 0.0
+        Bm[1, c + 1] = dy[a]
+        Bm[1, c + 2] = Nvy[a]
+        Bm[2, c] = dy[a]
+        Bm[2, c + 1] = dx[a]
+        Bm[2, c + 2] = Nuy[a] + Nvx[a]
+        g[c] = -0.5 * dy[a]
+        g[c + 1] = 0.5 * dx[a]
+        g[c + 2] = 0.5 * (Nvx[a] - Nuy[a]) - N[a]
+
+
+@njit(cache=True, inline='always')
+def _q4_covariant_shear(xi, eta, xl, N, dx, dy, jac, row_xi, row_eta):
+    """Covariant transverse shear strains gamma_xi, gamma_eta (12,) at one point.
+
+    Local plate DOF order per node: w, rx, ry; beta_x = ry, beta_y = -rx.
+    gamma_xi = w_,xi + beta . x_,xi (Dvorkin & Bathe 1984, eq. 6).
+    """
+    _q4_point(xi, eta, xl, N, dx, dy, jac)
+    for a in range(4):
+        sa = _XI_NODE[a]
+        ta = _ETA_NODE[a]
+        dxi = 0.25 * sa * (1.0 + ta * eta)
+        deta = 0.25 * ta * (1.0 + sa * xi)
+        c = 3 * a
+        row_xi[c] = dxi
+        row_xi[c + 1] = -N[a] * jac[1]
+        row_xi[c + 2] = N[a] * jac[0]
+        row_eta[c] = deta
+        row_eta[c + 1] = -N[a] * jac[3]
+        row_eta[c + 2] = N[a] * jac[2]
+
+
+@njit(cache=True, inline='always')
+def _q4_plate_B(xi, eta, dx, dy, jac, tie, Bb, Bs):
+    """Bending rows Bb (3, 12) and MITC4 assumed shear rows Bs (2, 12) at (xi, eta).
+
+    tie rows: gamma_xi at (0,-1), (0,+1); gamma_eta at (-1,0), (+1,0).
+    """
+    for a in range(4):
+        c = 3 * a
+        Bb[0, c] = 0.0
+        Bb[0, c + 1] = 0.0
+        Bb[0, c + 2] = dx[a]
+        Bb[1, c] = 0.0
+        Bb[1, c + 1] = -dy[a]
+        Bb[1, c + 2] = 0.0
+        Bb[2, c] = 0.0
+        Bb[2, c + 1] = -dx[a]
+        Bb[2, c + 2] = dy[a]
+    x_xi, y_xi, x_eta, y_eta, det = jac[0], jac[1], jac[2], jac[3], jac[4]
+    for c in range(12):
+        gxi = 0.5 * (1.0 - eta) * tie[0, c] + 0.5 * (1.0 + eta) * tie[1, c]
+        geta = 0.5 * (1.0 - xi) * tie[2, c] + 0.5 * (1.0 + xi) * tie[3, c]
+        Bs[0, c] = (y_eta * gxi - y_xi * geta) / det
+        Bs[1, c] = (-x_eta * gxi + x_xi * geta) / det
+
+
+@njit(cache=True)
+def _q4_tying(xl, N, dx, dy, jac, tie):
+    _q4_covariant_shear(0.0, -1.0, xl, N, dx, dy, jac, tie[0], tie[4])
+    _q4_covariant_shear(0.0, 1.0, xl, N, dx, dy, jac, tie[1], tie[4])
+    _q4_covariant_shear(-1.0, 0.0, xl, N, dx, dy, jac, tie[4], tie[2])
+    _q4_covariant_shear(1.0, 0.0, xl, N, dx, dy, jac, tie[4], tie[3])
+
+
+@njit(cache=True, inline='always')
+def _lower_btdb_iso(K, B, d11, d12, d33, w):
+    """Lower triangle of K += w B^T D B, B (3, 12), K (12, 12), D = [[d11, d12, 0], [d12, d11, 0], [0, 0, d33]]."""
+    for c in range(12):
+        e0 = w * (d11 * B[0, c] + d12 * B[1, c])
+        e1 = w * (d12 * B[0, c] + d11 * B[1, c])
+        e2 = w * d33 * B[2, c]
+        for r in range(c + 1):
+            K[c, r] += B[0, r] * e0 + B[1, r] * e1 + B[2, r] * e2
+
+
+@njit(cache=True)
+def mitc4_flat_stiffness(xl, t, E, nu, K, work):
+    """Local 24x24 stiffness of the flat MITC4 element with drilling (every entry overwritten).
+
+    Membrane (u, v, theta_z) and plate (w, rx, ry) parts are accumulated in dense
+    12x12 lower triangles, then placed into K with mmap / pmap (uncoupled in the flat element).
+    """
+    (N, dx, dy, jac, Nu, Nv, Nux, Nuy, Nvx, Nvy, g, Bm, Bb, Bs, Dm, Db, tie, mmap, pmap, Km, Kp) = work
+    c = E / (1.0 - nu * nu)
+    cb = t * t * t / 12.0
+    G = 0.5 * E / (1.0 + nu)
+    ks = SHEAR_CORRECTION * G * t
+    Km[:, :] = 0.0
+    Kp[:, :] = 0.0
+    _q4_tying(xl, N, dx, dy, jac, tie)
+    # membrane: 3x3 Gauss (2x2 leaves a spurious mode of the Allman field on rectangles)
+    for ig in range(9):
+        xi = _G3_POINT[ig % 3]
+        eta = _G3_POINT[ig // 3]
+        _q4_point(xi, eta, xl, N, dx, dy, jac)
+        _q4_drill(xi, eta, xl, jac, Nu, Nv, Nux, Nuy, Nvx, Nvy)
+        _q4_membrane_B(N, dx, dy, Nux, Nuy, Nvx, Nvy, Bm, g)
+        w = jac[4] * _G3_WEIGHT[ig % 3] * _G3_WEIGHT[ig // 3] * t
+        _lower_btdb_iso(Km, Bm, c, c * nu, c * 0.5 * (1.0 - nu), w)
+    # bending + MITC4 shear: 2x2 Gauss
+    for ig in range(4):
+        xi = _GP * _XI_NODE[ig]
+        eta = _GP * _ETA_NODE[ig]
+        _q4_point(xi, eta, xl, N, dx, dy, jac)
+        _q4_plate_B(xi, eta, dx, dy, jac, tie, Bb, Bs)
+        _lower_btdb_iso(Kp, Bb, c, c * nu, c * 0.5 * (1.0 - nu), jac[4] * cb)
+        w = jac[4] * ks
+        for cc in range(12):
+            e0 = w * Bs[0, cc]
+            e1 = w * Bs[1, cc]
+            for r in range(cc + 1):
+                Kp[cc, r] += Bs[0, r] * e0 + Bs[1, r] * e1
+    # drilling penalty, 1-point (Ibrahimbegovic et al. 1990)
+    _q4_point(0.0, 0.0, xl, N, dx, dy, jac)
+    _q4_drill(0.0, 0.0, xl, jac, Nu, Nv, Nux, Nuy, Nvx, Nvy)
+    _q4_membrane_B(N, dx, dy, Nux, Nuy, Nvx, Nvy, Bm, g)
+    gam = DRILL_PENALTY_RATIO * G * t * 4.0 * jac[4]
+    for cc in range(12):
+        e = gam * g[cc]
+        for r in range(cc + 1):
+            Km[cc, r] += g[r] * e
+    K[:, :] = 0.0
+    for cc in range(12):
+        mc = mmap[cc]
+        pc = pmap[cc]
+        for r in range(cc + 1):
+            K[mc, mmap[r]] = Km[cc, r]
+            K[mmap[r], mc] = Km[cc, r]
+            K[pc, pmap[r]] = Kp[cc, r]
+            K[pmap[r], pc] = Kp[cc, r]
+
+
+
+
+@njit(cache=True)
+def mitc4_work_arrays(mmap, pmap):
+    """Scratch arrays of :func:`mitc4_flat_stiffness` (one set per thread); mmap, pmap from
+    :func:`hullvib.elements.flat_shell.membrane_plate_dof_maps` (4)."""
+    return (np.empty(4), np.empty(4), np.empty(4), np.empty(5),
+            np.empty(4), np.empty(4), np.empty(4), np.empty(4), np.empty(4), np.empty(4),
+            np.empty(12), np.empty((3, 12)), np.empty((3, 12)), np.empty((2, 12)),
+            np.empty((3, 3)), np.empty((3, 3)), np.empty((5, 12)), mmap, pmap,
+            np.empty((12, 12)), np.empty((12, 12)))
+
+
+@njit(cache=True, parallel=True)
+def _mitc4_stiffness_kernel(R, xl, z, t, E, nu, mmap, pmap, out):
+    ne = xl.shape[0]
+    nchunk = (ne + ELEMENTS_PER_CHUNK - 1) // ELEMENTS_PER_CHUNK
+    for ic in prange(nchunk):
+        work = mitc4_work_arrays(mmap, pmap)
+        Kf = np.empty((24, 24))
+        for e in range(ic * ELEMENTS_PER_CHUNK, min(ne, (ic + 1) * ELEMENTS_PER_CHUNK)):
+            mitc4_flat_stiffness(xl[e], t[e], E[e], nu[e], Kf, work)
+            rigid_link_and_rotate(Kf, z[e], R[e], 4, out[e])
+
+
+@njit(cache=True)
+def _mitc4_resultant_kernel(R, xl, z, t, E, nu, u, mmap, pmap, Nout, Mout, Qout):
+    ne = xl.shape[0]
+    nchunk = (ne + ELEMENTS_PER_CHUNK - 1) // ELEMENTS_PER_CHUNK
+    for ic in range(nchunk):
+        N, dx, dy, jac, Nu, Nv, Nux, Nuy, Nvx, Nvy, g, Bm, Bb, Bs, Dm, Db, tie, _, _, _, _ = mitc4_work_arrays(mmap, pmap)
+        d = np.empty(24)
+        for e in range(ic * ELEMENTS_PER_CHUNK, min(ne, (ic + 1) * ELEMENTS_PER_CHUNK)):
+            global_to_flat(u[e], z[e], R[e], 4, d)
+            plane_stress_matrix(E[e], nu[e], t[e], Dm)
+            plane_stress_matrix(E[e], nu[e], t[e] ** 3 / 12.0, Db)
+            ks = SHEAR_CORRECTION * 0.5 * E[e] / (1.0 + nu[e]) * t[e]
+            xe = xl[e]
+            _q4_tying(xe, N, dx, dy, jac, tie)
+            _q4_point(0.0, 0.0, xe, N, dx, dy, jac)
+            _q4_drill(0.0, 0.0, xe, jac, Nu, Nv, Nux, Nuy, Nvx, Nvy)
+            _q4_membrane_B(N, dx, dy, Nux, Nuy, Nvx, Nvy, Bm, g)
+            _q4_plate_B(0.0, 0.0, dx, dy, jac, tie, Bb, Bs)
+            eps = np.zeros(3)
+            kap = np.zeros(3)
+            gam = np.zeros(2)
+            for c in range(12):
+                dm = d[mmap[c]]
+                dp = d[pmap[c]]
+                for i in range(3):
+                    eps[i] += Bm[i, c] * dm
+                    kap[i] += Bb[i, c] * dp
+                gam[0] += Bs[0, c] * dp
+                gam[1] += Bs[1, c] * dp
+            for i in range(3):
+                Nout[e, i] = Dm[i, 0] * eps[0] + Dm[i, 1] * eps[1] + Dm[i, 2] * eps[2]
+                Mout[e, i] = Db[i, 0] * kap[0] + Db[i, 1] * kap[1] + Db[i, 2] * kap[2]
+            Qout[e, 0] = ks * gam[0]
+            Qout[e, 1] = ks * gam[1]
+
+
+# ----------------------------------------------------------------------------------
+# public API
+# ----------------------------------------------------------------------------------
+def shell_mitc4_stiffness(xyz, thickness, E, nu, offset=None) -> np.ndarray:
+    """Stiffness matrices of MITC4 shell elements with drilling rotations.
+
+    Parameters
+    ----------
+    xyz : (ne, 4, 3) float
+        Global node coordinates, nodes in cyclic order.
+    thickness, E, nu : (ne,) float (or scalars)
+        Shell thickness, Young's modulus, Poisson ratio (isotropic).
+    offset : (ne,) float, optional
+        Mid-surface offset along e3 from the node (mean) plane, default 0.
+
+    Returns
+    -------
+    (ne, 24, 24) float
+        Global stiffness, DOF ``6*a + j`` (ux, uy, uz, rx, ry, rz).
+
+    Notes
+    -----
+    MITC4 bending/shear (Dvorkin & Bathe 1984), Hughes-Brezzi / Ibrahimbegovic-
+    Taylor-Wilson (1990) drilling membrane, rigid-link warping correction.
+    """
+    return flat_shell_stiffness(xyz, 4, thickness, E, nu, offset, _mitc4_stiffness_kernel)
+
+
+def shell_mitc4_lumped_mass(xyz, thickness, rho, offset=None) -> np.ndarray:
+    """Diagonal lumped mass of MITC4 shell elements in global DOFs.
+
+    Translational ``rho t A / 4`` per node; rotary ``rho t^3 / 12 * A / 4`` per
+    node on all three rotations (the isotropic value, so the diagonal is the same
+    in any frame; this includes a small drilling inertia that keeps the mass
+    positive definite on every DOF). ``A`` is the area of the element projected
+    on its mean plane. The offset's translation-rotation mass coupling is
+    neglected (the offset is validated only).
+
+    Parameters
+    ----------
+    xyz : (ne, 4, 3) float
+    thickness, rho : (ne,) float
+    offset : (ne,) float, optional
+
+    Returns
+    -------
+    (ne, 24) float
+    """
+    return flat_shell_lumped_mass(xyz, 4, thickness, rho, offset)
+
+
+def shell_mitc4_resultants(xyz, thickness, E, nu, u_e, offset=None) -> dict:
+    """Stress resultants at the centre of MITC4 shell elements.
+
+    Parameters
+    ----------
+    xyz : (ne, 4, 3) float
+    thickness, E, nu : (ne,) float
+    u_e : (ne, 24) float
+        Global element displacements (DOF ``6*a + j``).
+    offset : (ne,) float, optional
+
+    Returns
+    -------
+    dict
+        ``N`` (ne, 3) [Nxx, Nyy, Nxy] N/m; ``M`` (ne, 3) [Mxx, Myy, Mxy] N m/m
+        with ``M = int sigma z dz`` (z along e3 from the mid-surface); ``Q`` (ne, 2)
+        [Qx, Qy] N/m (MITC4 assumed shear strain at the centre);
+        ``von_mises_top`` / ``von_mises_bottom`` (ne,) Pa, plane-stress von Mises of
+        ``N/t + 6M/t^2`` (z = +t/2) / ``N/t - 6M/t^2`` (z = -t/2);
+        ``axes`` (ne, 3, 3), rows e1, e2, e3 of the local frame.
+    """
+    return flat_shell_resultants(xyz, 4, thickness, E, nu, u_e, offset, _mitc4_resultant_kernel)
