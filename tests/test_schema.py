@@ -1,0 +1,266 @@
+"""The case-file schema (hullvib.schema): load-time validation, filled defaults, JSON Schema, docs.
+
+Bad values are run through the real CLI: exit code 2, one line naming the file and the key, no
+output folder, and less than 1 s of CPU time for the whole process (CPU rather than wall time:
+the test machine is shared, and a validation error must come before any mesh reading or assembly).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from conftest import EXAMPLES, MESHES, REPO, result_files, write_case
+from hullvib import schema
+from hullvib.case import load_case
+from hullvib.errors import InputError
+
+DOC = REPO / "docs" / "case-files.md"
+
+BICYCLE = f"""
+[mesh]
+file = "{(MESHES / 'bicycle.inp').as_posix()}"
+
+[materials.steel]
+E = 210e9
+nu = 0.3
+rho = 7850.0
+
+[[beams]]
+set = "body"
+material = "steel"
+section = {{ shape = "tube", d = 0.2, t = 0.01 }}
+
+[[springs]]
+set = "suspension"
+stiffness = [1e6, 1e6, 2e5, 0.0, 0.0, 0.0]
+
+[[masses]]
+nodes = "body_nodes"
+mass = 1000.0
+distribute = "equal"
+
+[[supports]]
+nodes = "ground"
+fix = ["ux", "uy", "uz"]
+driven = "terrain"
+
+[[supports]]
+nodes = "body_nodes"
+fix = ["uy", "rx", "rz"]
+
+[terrain]
+profile = "haversine"
+height = 0.05
+length = 0.5
+start = 1.0
+
+[motion]
+speed_kmh = 20.0
+
+[[probes]]
+name = "centre"
+nodes = "centre"
+
+[analysis]
+type = "transient"
+dt = 0.002
+duration = 0.1
+"""
+
+
+def _replace(text: str, old: str, new: str) -> str:
+    assert old in text, old
+    return text.replace(old, new, 1)
+
+
+def _cpu_of_child(*args):
+    """Run the CLI with os.posix_spawn + wait4 to read the child's own CPU time."""
+    env = dict(os.environ, MPLBACKEND="Agg")
+    r_out, w_out = os.pipe()
+    r_err, w_err = os.pipe()
+    actions = [(os.POSIX_SPAWN_DUP2, w_out, 1), (os.POSIX_SPAWN_DUP2, w_err, 2),
+               (os.POSIX_SPAWN_CLOSE, r_out), (os.POSIX_SPAWN_CLOSE, r_err)]
+    pid = os.posix_spawn(sys.executable, [sys.executable, "-m", "hullvib.cli", *map(str, args)], env,
+                         file_actions=actions)
+    os.close(w_out)
+    os.close(w_err)
+    with os.fdopen(r_out) as fo, os.fdopen(r_err) as fe:
+        out, err = fo.read(), fe.read()
+    _, status, usage = os.wait4(pid, 0)
+    return os.waitstatus_to_exitcode(status), out, err, usage.ru_utime + usage.ru_stime
+
+
+# each: (name, case text, key the message must name, phrases it must contain)
+DEFECTS = [
+    ("unknown solver", _replace(BICYCLE, "duration = 0.1", 'duration = 0.1\nsolver = "mumps"'), "analysis.solver",
+     ["'mumps'", "'superlu'"]),
+    ("ride probe not defined", BICYCLE + '\n[ride]\nbounce = "centr"\n', "ride.bounce",
+     ["'centr'", "did you mean 'centre'"]),
+    ("ride weighting", BICYCLE + '\n[ride]\nbounce = "centre"\nweighting = "q"\n', "ride.weighting", ["'q'"]),
+    ("terrain profile misspelt", _replace(BICYCLE, 'profile = "haversine"', 'profile = "havresine"'),
+     "terrain.profile", ["did you mean 'haversine'"]),
+    ("unknown obstacle key", _replace(BICYCLE, 'profile = "haversine"\nheight = 0.05\nlength = 0.5\n',
+                                      'obstacles = [{profile = "sine", height = 0.05, lenght = 0.5}]\n'),
+     "terrain.obstacles[0].lenght", ["did you mean 'length'"]),
+    ("spring law not increasing",
+     _replace(BICYCLE, "stiffness = [1e6, 1e6, 2e5, 0.0, 0.0, 0.0]",
+              'law = {type = "table", deflection = [0.0, 0.1, 0.05], force = [0.0, 1e4, 2e4]}\ndof = "uz"'),
+     "springs[0].law.deflection", ["strictly increasing"]),
+    ("spring law unknown key",
+     _replace(BICYCLE, "stiffness = [1e6, 1e6, 2e5, 0.0, 0.0, 0.0]",
+              'law = {type = "table", deflection = [0.0, 0.1], force = [0.0, 1e4], interpolaton = "linear"}\n'
+              'dof = "uz"'),
+     "springs[0].law.interpolaton", ["did you mean 'interpolation'"]),
+    ("spring law unknown type",
+     _replace(BICYCLE, "stiffness = [1e6, 1e6, 2e5, 0.0, 0.0, 0.0]", 'law = {type = "hydrogaz", p0 = 1e6}\ndof = "uz"'),
+     "springs[0].law.type", ["did you mean 'hydrogas'"]),
+    ("damper law negative", BICYCLE + '\n[[dampers]]\nset = "suspension"\nlaw = {type = "quadratic", c = -5.0}\n'
+                                      'dof = "uz"\n', "dampers[0].law.c", ["negative"]),
+    ("damper law type", BICYCLE + '\n[[dampers]]\nset = "suspension"\nlaw = {type = "quadratik", c = 5.0}\n'
+                                  'dof = "uz"\n', "dampers[0].law.type", ["did you mean 'quadratic'"]),
+    ("transient without dt", _replace(BICYCLE, "dt = 0.002\n", ""), "analysis.dt", ["required"]),
+    ("transient method", _replace(BICYCLE, "duration = 0.1", 'duration = 0.1\nmethod = "arpack"'),
+     "analysis.method", ["'direct'", "'modal'"]),
+]
+
+
+@pytest.mark.parametrize("name,text,key,says", DEFECTS, ids=[d[0] for d in DEFECTS])
+def test_bad_value_stops_before_anything_is_computed(tmp_path, name, text, key, says):
+    case = write_case(tmp_path / "case.toml", text)
+    out = tmp_path / "out"
+    code, stdout, stderr, cpu = _cpu_of_child("run", case, "--out", out)
+    assert code == 2, (code, stderr)
+    assert "Traceback" not in stderr
+    lines = stderr.strip("\n").split("\n")
+    assert len(lines) == 1, stderr
+    assert lines[0].startswith(f"hullvib: error: {case}: {key}: "), lines[0]
+    for phrase in says:
+        assert phrase in lines[0], lines[0]
+    assert not out.exists() and result_files(out) == []
+    assert stdout == ""
+    assert cpu < 1.0, f"{cpu:.2f} s of CPU before the error"
+
+
+def test_error_names_the_included_file(tmp_path):
+    """A key set in an included model file is reported against that file, not the including case."""
+    (tmp_path / "model.toml").write_text(_replace(BICYCLE, "[analysis]\ntype = \"transient\"\ndt = 0.002\n"
+                                                  "duration = 0.1\n", "").replace('"tube"', '"tub"'))
+    case = write_case(tmp_path / "case.toml", 'include = "model.toml"\n[analysis]\ntype = "transient"\n'
+                                              'dt = 0.002\nduration = 0.1\n')
+    with pytest.raises(InputError) as err:
+        load_case(case)
+    assert err.value.file == str(tmp_path / "model.toml")
+    assert err.value.key == "beams[0].section.shape"
+    assert "did you mean 'tube'" in err.value.message
+
+
+# ------------------------------------------------------------------------ defaults
+def test_defaults_are_filled_from_one_declaration(tmp_path):
+    modal = load_case({"mesh": {"file": "m.msh"}, "analysis": {"type": "modal"}}, base_dir=str(tmp_path))
+    an = modal.data["analysis"]
+    # documented defaults (docs/case-files.md): 10 modes, ARPACK, auto solver, Sturm check on
+    assert (an["modes"], an["method"], an["solver"], an["sturm_check"]) == (10, "arpack", "auto", True)
+    tr = load_case(write_case(tmp_path / "t.toml", BICYCLE)).data
+    # Newmark with numerical damping alpha = 0.1: gamma = 1/2 + alpha, beta = (1 + alpha)^2 / 4
+    # (Hughes, The Finite Element Method, 1987, sec. 9.3)
+    alpha = 0.1
+    assert tr["analysis"]["gamma"] == pytest.approx(0.5 + alpha, abs=1e-15)
+    assert tr["analysis"]["beta"] == pytest.approx((1 + alpha) ** 2 / 4, abs=1e-15)
+    assert (tr["analysis"]["method"], tr["analysis"]["modes"], tr["analysis"]["output_every"]) == ("direct", 25, 1)
+    assert tr["terrain"]["tracks"] == "both" and tr["terrain"]["at"] == 0.0 and tr["terrain"]["rounding"] == 0.1
+    assert tr["damping"] == {"type": "none"}
+    assert tr["output"] == {"vtk": True, "plots": True, "mode_scale": 0.05, "frames_per_cycle": 12}
+    assert tr["beams"][0]["shear"] is True and tr["springs"][0]["axes"] == "global"
+    # G of an isotropic material: E / (2 (1 + nu))
+    assert tr["materials"]["steel"]["G"] == pytest.approx(210e9 / 2.6, rel=1e-15)
+    # presence-selected keys stay absent: 'equal' masses take no inertia, [ride] is not invented
+    assert "inertia" not in tr["masses"][0] and "ride" not in tr
+
+
+def test_terrain_profile_default_depends_on_the_bump_keys(tmp_path):
+    base = {"mesh": {"file": "m.msh"}, "analysis": {"type": "static"}}
+    flat = load_case(dict(base, terrain={"start": 2.0}), base_dir=str(tmp_path)).data["terrain"]
+    assert flat["profile"] == "flat" and flat["start"] == 2.0
+    bump = load_case(dict(base, terrain={"height": 0.1, "length": 0.2}), base_dir=str(tmp_path)).data["terrain"]
+    assert bump["profile"] == "haversine"
+    with pytest.raises(InputError) as err:
+        load_case(dict(base, terrain={"height": 0.1}), base_dir=str(tmp_path))
+    assert err.value.key == "terrain.length"
+
+
+def test_dict_and_file_give_the_same_case(tmp_path):
+    import tomllib
+
+    path = EXAMPLES / "bicycle_bump.toml"
+    with open(path, "rb") as fh:
+        raw = tomllib.load(fh)
+    from_dict = load_case(raw, base_dir=str(EXAMPLES), name="bicycle_bump")
+    from_file = load_case(path)
+    assert from_dict.data == from_file.data
+    assert from_dict.name == from_file.name
+    assert from_dict.resolve("mesh.file", from_dict.data["mesh"]["file"]) == \
+        from_file.resolve("mesh.file", from_file.data["mesh"]["file"])
+
+
+def test_every_case_file_loads():
+    files = sorted((REPO / "cases").rglob("*.toml"))
+    assert len(files) >= 10
+    for f in files:
+        case = load_case(f, require_analysis=False)
+        assert case.data["analysis"]["type"] in schema.ANALYSIS_TYPES
+
+
+def test_solver_names_are_the_linalg_backends():
+    from hullvib.linalg import AUTO_ORDER
+
+    assert set(schema.SOLVER_NAMES) == {"auto", *AUTO_ORDER}
+
+
+# ------------------------------------------------------------------------ JSON Schema, docs
+def test_json_schema_accepts_every_case_and_rejects_a_bad_one():
+    """Cross-check with an independent validator (jsonschema) on the merged case dicts."""
+    jsonschema = pytest.importorskip("jsonschema")
+    proc = subprocess.run([sys.executable, "-m", "hullvib.cli", "schema"], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    spec = json.loads(proc.stdout)
+    assert set(spec["properties"]) == set(schema.CaseFile.model_fields)
+    validator = jsonschema.Draft202012Validator(spec)
+    import tomllib
+
+    for f in sorted((REPO / "cases").rglob("*.toml")):
+        with open(f, "rb") as fh:
+            raw = tomllib.load(fh)
+        if "include" not in raw:  # a file with includes is only part of a case
+            raw.setdefault("analysis", {"type": "static"})  # model files (hullvib info)
+            assert list(validator.iter_errors(raw)) == [], f
+        filled = load_case(f, require_analysis=False).data  # the validated, filled case conforms too
+        errors = list(validator.iter_errors(filled))
+        assert errors == [], (f, errors[0].message if errors else "")
+    bad = load_case(EXAMPLES / "bicycle_bump.toml").data
+    bad["terrain"]["heigth"] = 0.1
+    assert list(validator.iter_errors(bad))
+
+
+def test_docs_tables_are_generated_from_the_schema():
+    text = DOC.read_text(encoding="utf-8")
+    assert schema.render_docs(text) == text, "run: python -m hullvib.schema --update-docs docs/case-files.md"
+    names = schema.documented_tables(text)
+    assert sorted(names) == sorted(schema.table_keys()), "a schema table has no marker in the docs, or vice versa"
+
+
+def test_every_documented_key_is_in_the_schema():
+    """Every `key` row of the docs' key tables is a schema key of that table, and the other way round."""
+    import re
+
+    text = DOC.read_text(encoding="utf-8")
+    keys = schema.table_keys()
+    for m in re.finditer(r"<!-- schema: ([\w.]+) -->\n(.*?)<!-- /schema -->", text, re.S):
+        rows = re.findall(r"^\| `([^`]+)` \|", m.group(2), flags=re.M)
+        expected = [k for k in keys[m.group(1)] if m.group(1) != "top" or k in ("title", "include")]
+        assert rows == expected, m.group(1)
