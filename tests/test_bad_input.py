@@ -270,6 +270,23 @@ def _rayleigh_alpha_and_frequencies(folder):
                     'ratio = 0.02\n')
 
 
+def _unknown_solver(folder):
+    return _bicycle(folder, _replace(BICYCLE, "duration = 0.1", 'duration = 0.1\nsolver = "mumps"'))
+
+
+def _misspelt_profile(folder):
+    return _bicycle(folder, _replace(BICYCLE, 'profile = "haversine"', 'profile = "havresine"'))
+
+
+def _ride_probe_missing(folder):
+    return _bicycle(folder, BICYCLE + '\n[ride]\nseat = "driver"\n')
+
+
+def _spring_law_bad(folder):
+    return _bicycle(folder, _replace(BICYCLE, "stiffness = [1e6, 1e6, 2e5, 0.0, 0.0, 0.0]",
+                                     'law = {type = "hydrogas", p0 = 1e6, area = 0.01, volume = -1.0}\ndof = "uz"'))
+
+
 def _corrupt_mesh(folder):
     (folder / "beam.msh").write_text("$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n3\n1 0 0\n")
     return [write_case(folder / "case.toml", BEAM_MODAL)]
@@ -311,6 +328,11 @@ CASES = [
     BadCase("Rayleigh alpha and frequencies both given", _rayleigh_alpha_and_frequencies, "case.toml", "damping",
             []),
     BadCase("terrain table not monotone", _terrain_not_monotone, "profile.csv", "terrain", ["increasing"]),
+    BadCase("unknown solver", _unknown_solver, "case.toml", "analysis.solver", ["'mumps'"]),
+    BadCase("misspelt terrain profile", _misspelt_profile, "case.toml", "terrain.profile",
+            ["did you mean 'haversine'"]),
+    BadCase("[ride] names no probe", _ride_probe_missing, "case.toml", "ride.seat", ["'driver'"]),
+    BadCase("bad spring law", _spring_law_bad, "case.toml", "springs[0].law.volume", ["positive"]),
 ]
 
 RESULT_NAMES = ("summary.json", "modes.csv", "modes.vtu", "modes.pvd", "static.vtu", "reactions.csv",
