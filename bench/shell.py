@@ -4,12 +4,12 @@ Three paths, each size and path in its own subprocess (peak RSS from
 ``resource.getrusage``):
 
 * ``kernels``: ``shell_mitc4_stiffness`` (ne, 24, 24) and ``shell_mitc4_lumped_mass`` (ne, 24);
-* ``assemble``: the same arrays, then ``hullvib.assembly._assemble_many`` (K, CSR) and
+* ``assemble``: the same arrays, then ``hullvib.assembly.assemble_node_blocks`` (K, CSR) and
   ``assemble_diagonal`` (M), i.e. what ``assemble_model`` does today;
-* ``fused``: ``_assemble_many`` with the quad group's element matrices replaced by
+* ``fused``: ``assemble_node_blocks`` with the quad group's element matrices replaced by
   ``shell_mitc4_assemble_blocks`` (computed straight into the 6x6 node blocks, no
   (ne, 24, 24) array); this reproduces the proposed change to ``fem/assembly.py``
-  (``assemble_fused`` below mirrors ``_assemble_many`` line by line).
+  (``assemble_fused`` below mirrors ``assemble_node_blocks`` line by line).
 
 The mesh is a distorted, slightly warped plate (random in-plane node perturbation of
 10 % of the spacing h, out-of-plane 0.02 h), so every element is a
@@ -58,7 +58,7 @@ class Stages:
 
 
 def assemble_fused(dof_maps, matrices, ndof, st: Stages):
-    """hullvib.assembly._assemble_many stage by stage (timed): pattern, fused fill, CSR."""
+    """hullvib.assembly.assemble_node_blocks stage by stage (timed): pattern, fused fill, CSR."""
     from hullvib.assembly import DOFS_PER_NODE, block_pattern, blocks_to_csr, fill_blocks
 
     keys, inverse = st("K pattern (unique node pairs)", block_pattern, dof_maps, ndof // DOFS_PER_NODE)
@@ -67,7 +67,7 @@ def assemble_fused(dof_maps, matrices, ndof, st: Stages):
 
 
 def run_one(n_elem: int, path: str) -> dict:
-    from hullvib.assembly import _assemble_many, assemble_diagonal, element_dof_map
+    from hullvib.assembly import assemble_diagonal, assemble_node_blocks, element_dof_map
     from hullvib.elements.block_assembly import shell_mitc4_assemble_blocks
     from hullvib.elements.mitc4 import shell_mitc4_lumped_mass, shell_mitc4_stiffness
 
@@ -83,7 +83,7 @@ def run_one(n_elem: int, path: str) -> dict:
         ke = st("shell_mitc4_stiffness (ne,24,24)", shell_mitc4_stiffness, xyz, t, E, nu, off)
         me = st("shell_mitc4_lumped_mass (ne,24)", shell_mitc4_lumped_mass, xyz, t, rho, off)
         if path == "assemble":
-            K = st("K _assemble_many (pattern, scatter, CSR)", _assemble_many, [dm], [ke], ndof)
+            K = st("K assemble_node_blocks (pattern, scatter, CSR)", assemble_node_blocks, [dm], [ke], ndof)
             del ke
             st("M assemble_diagonal + diags", lambda: sp.diags(assemble_diagonal(dm, me, ndof), format="csr"))
             out["nnz_K"] = int(K.nnz)

@@ -6,11 +6,11 @@ ux, uy, uz, rx, ry, rz order.
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 import scipy.sparse as sp
 from numba import njit, prange
+
+from .elements.kinds import ELEMENT_KINDS
 
 DOFS_PER_NODE = 6
 
@@ -59,45 +59,25 @@ def assemble_diagonal(dof_map: np.ndarray, element_diagonals: np.ndarray, ndof: 
 def assemble_model(model) -> tuple[sp.csr_matrix, sp.csr_matrix]:
     """Global stiffness K and lumped mass M (both CSR, full DOF numbering) of a Model.
 
-    One batched kernel call per element kind, one COO -> CSR step per matrix.
+    One batched kernel call per element kind (:data:`hullvib.elements.kinds.ELEMENT_KINDS`),
+    one block-pattern -> CSR step for K; point masses and element lumped masses on the diagonal of M.
     """
-    from .elements import beam, block_assembly, mitc4, spring, tria
-
     ndof = model.ndof
     P = model.points
     kd_maps, ke_list = [], []
     mass_diag = np.zeros(ndof)
     mass_diag += model.point_mass.ravel()
     for kind, g in model.groups.items():
-        p = g.props
-        dm = element_dof_map(g.conn)
-        if kind == "beam":
-            xyz = P[g.conn]
-            ke = beam.beam_stiffness(xyz, p["orientation"], p["E"], p["G"], p["A"], p["Iy"], p["Iz"], p["J"],
-                                     p["Asy"], p["Asz"])
-            me = beam.beam_lumped_mass(xyz, p["orientation"], p["rho"], p["A"], p["Iy"], p["Iz"])
-        elif kind == "quad":
-            xyz = P[g.conn]
-            # fused: element matrices go straight into the global block pattern (no (ne, 24, 24) array)
-            ke = functools.partial(block_assembly.shell_mitc4_assemble_blocks, xyz, p["thickness"], p["E"], p["nu"], p["offset"])
-            me = mitc4.shell_mitc4_lumped_mass(xyz, p["thickness"], p["rho"], p["offset"])
-        elif kind == "tria":
-            xyz = P[g.conn]
-            ke = tria.shell_tria3_stiffness(xyz, p["thickness"], p["E"], p["nu"], p["offset"])
-            me = tria.shell_tria3_lumped_mass(xyz, p["thickness"], p["rho"], p["offset"])
-        elif kind == "spring":
-            ke = spring.spring_stiffness(p["k"], p.get("axes"))
-            me = None
-        elif kind == "ground_spring":
-            ke = spring.spring_to_ground_stiffness(p["k"], p.get("axes"))
-            me = None
-        else:
+        spec = ELEMENT_KINDS.get(kind)
+        if spec is None or spec.stiffness is None:
             continue
+        xyz = P[g.conn]
+        dm = element_dof_map(g.conn)
         kd_maps.append(dm)
-        ke_list.append(ke)
-        if me is not None:
-            mass_diag += assemble_diagonal(dm, me, ndof)
-    K = _assemble_many(kd_maps, ke_list, ndof)
+        ke_list.append(spec.assembly_stiffness(xyz, g.props))
+        if spec.lumped_mass is not None:
+            mass_diag += assemble_diagonal(dm, spec.lumped_mass(xyz, g.props), ndof)
+    K = assemble_node_blocks(kd_maps, ke_list, ndof)
     M = sp.diags(mass_diag, format="csr")
     return K, M
 
@@ -117,18 +97,15 @@ def _scatter_blocks(ke, inverse, data):
 
 
 def assemble_damping(model) -> sp.csr_matrix | None:
-    """Viscous damping matrix of the linear dampers (2-node and to ground, per global DOF), or None."""
-    from .elements import spring
-
+    """Viscous damping matrix of the linear dampers (the kinds with a damping kernel), or None."""
     maps, mats = [], []
-    for kind in ("damper", "ground_damper"):
+    for kind, spec in ELEMENT_KINDS.items():
         g = model.groups.get(kind)
-        if g is None:
+        if g is None or spec.damping is None:
             continue
         maps.append(element_dof_map(g.conn))
-        mats.append(spring.spring_stiffness(g.props["c"]) if kind == "damper"
-                    else spring.spring_to_ground_stiffness(g.props["c"]))
-    return _assemble_many(maps, mats, model.ndof) if maps else None
+        mats.append(spec.damping(model.points[g.conn], g.props))
+    return assemble_node_blocks(maps, mats, model.ndof) if maps else None
 
 
 def block_pattern(dof_maps, n_nodes: int):
@@ -177,8 +154,10 @@ def blocks_to_csr(keys, data, ndof: int) -> sp.csr_matrix:
     return K
 
 
-def _assemble_many(dof_maps, matrices, ndof) -> sp.csr_matrix:
+def assemble_node_blocks(dof_maps, matrices, ndof) -> sp.csr_matrix:
     """Assemble element groups (any node count, 6 DOFs a node) in one step via 6x6 node blocks.
+
+    ``matrices`` holds one (ne, nd, nd) array or fused kernel per DOF map (see :func:`fill_blocks`).
 
     Unique (node_i, node_j) pairs give the block sparsity pattern; a compiled loop adds each
     element's 6x6 blocks into it. Sorting node pairs instead of DOF pairs is 36x less work than

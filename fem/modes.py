@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from .assembly import element_dof_map
+from .elements.kinds import ELEMENT_KINDS
 from .massprops import rigid_body_modes
 
 RIGID_NAMES = ("surge", "sway", "bounce", "roll", "pitch", "yaw")
@@ -70,31 +71,23 @@ def classify_modes(prep, phi_f: np.ndarray, omega2: np.ndarray, K_ff, M_ff, rigi
     return table
 
 
-def strain_energy_by_set(model, phi: np.ndarray, K_full=None, chunk: int = 100_000) -> np.ndarray:
-    """(nsets, n) strain energy 1/2 phi^T K_e phi summed per element set, for each mode."""
-    from .elements import beam, mitc4, spring, tria
+def strain_energy_by_set(model, phi: np.ndarray, chunk: int = 100_000) -> np.ndarray:
+    """(nsets, n) strain energy 1/2 phi^T K_e phi summed per element set, for each mode.
 
+    Element stiffnesses from the kinds with strain energy in :data:`hullvib.elements.kinds.ELEMENT_KINDS`,
+    ``chunk`` elements at a time.
+    """
     nmodes = phi.shape[1]
     energy = np.zeros((len(model.element_sets), nmodes))
     P = model.points
     for kind, g in model.groups.items():
-        p = g.props
+        spec = ELEMENT_KINDS.get(kind)
+        if spec is None or not spec.strain_energy:
+            continue
         for s in range(0, g.n, chunk):
             sl = slice(s, min(s + chunk, g.n))
             conn = g.conn[sl]
-            if kind == "beam":
-                ke = beam.beam_stiffness(P[conn], p["orientation"][sl], p["E"][sl], p["G"][sl], p["A"][sl],
-                                         p["Iy"][sl], p["Iz"][sl], p["J"][sl], p["Asy"][sl], p["Asz"][sl])
-            elif kind == "quad":
-                ke = mitc4.shell_mitc4_stiffness(P[conn], p["thickness"][sl], p["E"][sl], p["nu"][sl], p["offset"][sl])
-            elif kind == "tria":
-                ke = tria.shell_tria3_stiffness(P[conn], p["thickness"][sl], p["E"][sl], p["nu"][sl], p["offset"][sl])
-            elif kind == "spring":
-                ke = spring.spring_stiffness(p["k"][sl], p["axes"][sl] if "axes" in p else None)
-            elif kind == "ground_spring":
-                ke = spring.spring_to_ground_stiffness(p["k"][sl], None)
-            else:
-                continue
+            ke = spec.stiffness(P[conn], {k: v[sl] for k, v in g.props.items()})
             ue = phi[element_dof_map(conn)]              # (ne, nd, n)
             e = 0.5 * np.einsum("ein,eij,ejn->en", ue, ke, ue)
             np.add.at(energy, g.set_id[sl], e)
@@ -104,14 +97,16 @@ def strain_energy_by_set(model, phi: np.ndarray, K_full=None, chunk: int = 100_0
 def node_owner_set(model) -> np.ndarray:
     """(nn,) index of the element set each node is attributed to (-1: none).
 
-    Shells win over beams over springs where sets share nodes; reference nodes of
-    distributing links and slaves of rigid links take their partner's set.
+    Where sets share nodes the kind of highest ``node_owner_rank`` wins (shells over beams
+    over springs); reference nodes of distributing links and slaves of rigid links take their
+    partner's set.
     """
     owner = np.full(model.n_nodes, -1, dtype=np.int64)
-    for kind in ("ground_spring", "spring", "beam", "tria", "quad"):
-        g = model.groups.get(kind)
-        if g is not None:
-            owner[g.conn] = g.set_id[:, None]
+    ranked = sorted((spec.node_owner_rank, kind) for kind, spec in ELEMENT_KINDS.items()
+                    if spec.node_owner_rank is not None and kind in model.groups)
+    for _, kind in ranked:
+        g = model.groups[kind]
+        owner[g.conn] = g.set_id[:, None]
     for link in model.distributing_links:
         owner[link.reference] = owner[link.nodes].max()
     for link in model.rigid_links:

@@ -19,6 +19,7 @@ import os
 
 import numpy as np
 
+from hullvib.elements.kinds import VTK_CELL_BY_NODE_COUNT
 from hullvib.errors import InputError
 from hullvib.io_utils import atomic_path
 
@@ -294,7 +295,7 @@ def render_mesh(vtu_or_case: str, out: str, view="iso", shell_opacity=1.0, hide=
     grids = {}
     for i in ranked:
         name, kind, conn = blocks[i]
-        ctype = {4: pv.CellType.QUAD, 3: pv.CellType.TRIANGLE, 2: pv.CellType.LINE}[conn.shape[1]]
+        ctype = VTK_CELL_BY_NODE_COUNT[conn.shape[1]]
         used, local = np.unique(conn, return_inverse=True)
         cells = np.hstack([np.full((len(conn), 1), conn.shape[1]), local.reshape(conn.shape)]).ravel()
         grids[i] = pv.UnstructuredGrid(cells, np.full(len(conn), ctype, np.uint8), np.asarray(points[used], float))

@@ -12,17 +12,18 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from hullvib.elements.kinds import ELEMENT_KINDS
 from hullvib.io_utils import atomic_path, atomic_write_text
-
-_VTK_TYPE = {"beam": "line", "spring": "line", "quad": "quad", "tria": "triangle", "ground_spring": "vertex"}
 
 
 def model_cells(model) -> list[tuple[str, str, np.ndarray]]:
-    """(group kind, meshio cell type, connectivity) for every element group, plus reference nodes."""
+    """(group kind, meshio cell type, connectivity) for every element group written to VTK
+    (``mesh_cell`` of :data:`hullvib.elements.kinds.ELEMENT_KINDS`), plus reference nodes."""
     blocks = []
     for kind, g in model.groups.items():
-        if kind in _VTK_TYPE:
-            blocks.append((kind, _VTK_TYPE[kind], g.conn))
+        spec = ELEMENT_KINDS.get(kind)
+        if spec is not None and spec.mesh_cell is not None:
+            blocks.append((kind, spec.mesh_cell, g.conn))
     extra = np.arange(model.n_mesh_nodes, model.n_nodes)
     if len(extra):
         blocks.append(("reference", "vertex", extra[:, None]))

@@ -1,11 +1,16 @@
-"""Spring kernels: chains of point masses against closed-form eigenvalues."""
+"""Spring and damper kernels: chains of point masses against closed-form eigenvalues, closed-form matrices."""
 
 import numpy as np
 import pytest
 import scipy.linalg as sla
 
 from hullvib.assembly import assemble_csr, element_dof_map
-from hullvib.elements.spring import spring_stiffness, spring_to_ground_stiffness
+from hullvib.elements.spring import (
+    ground_damper_damping,
+    ground_spring_stiffness,
+    two_node_damper_damping,
+    two_node_spring_stiffness,
+)
 
 
 def random_rotation(seed):
@@ -19,10 +24,10 @@ def random_rotation(seed):
 def chain_stiffness(k_ground, k_links, axes, nnode):
     """Global K (dense) of a chain: ground spring at node 0, node i -- node i+1 links."""
     ndof = 6 * nnode
-    kg = spring_to_ground_stiffness(k_ground[None], None if axes is None else axes[None])
+    kg = ground_spring_stiffness(k_ground[None], None if axes is None else axes[None])
     K = assemble_csr(element_dof_map(np.array([[0]])), kg, ndof)
     links = np.c_[np.arange(nnode - 1), np.arange(1, nnode)]
-    kl = spring_stiffness(k_links, None if axes is None else np.broadcast_to(axes, (nnode - 1, 3, 3)))
+    kl = two_node_spring_stiffness(k_links, None if axes is None else np.broadcast_to(axes, (nnode - 1, 3, 3)))
     K = K + assemble_csr(element_dof_map(links), kl, ndof)
     return K.toarray()
 
@@ -62,7 +67,7 @@ def test_spring_along_its_axes_and_rotation_invariance():
     # the frame by Q gives K' = T K T^T with T = diag(Q, Q, Q, Q).
     axes = random_rotation(2)
     k = np.array([[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]])
-    K = spring_stiffness(k, axes[None])[0]
+    K = two_node_spring_stiffness(k, axes[None])[0]
     for a in range(6):
         u = np.zeros(12)
         u[6 + 3 * (a // 3):6 + 3 * (a // 3) + 3] = axes[a % 3]
@@ -73,15 +78,28 @@ def test_spring_along_its_axes_and_rotation_invariance():
         assert np.allclose(f, expected, atol=1e-14)
     q = random_rotation(3)
     t = np.kron(np.eye(4), q)
-    assert np.allclose(spring_stiffness(k, (axes @ q.T)[None])[0], t @ K @ t.T, atol=1e-13)
-    ground = spring_to_ground_stiffness(k, axes[None])[0]
+    assert np.allclose(two_node_spring_stiffness(k, (axes @ q.T)[None])[0], t @ K @ t.T, atol=1e-13)
+    ground = ground_spring_stiffness(k, axes[None])[0]
     assert np.allclose(ground, K[6:, 6:])
-    assert np.allclose(spring_to_ground_stiffness(k)[0], np.diag(k[0]))
-    assert np.allclose(spring_stiffness(k)[0], np.kron([[1, -1], [-1, 1]], np.diag(k[0])))
+    assert np.allclose(ground_spring_stiffness(k)[0], np.diag(k[0]))
+    assert np.allclose(two_node_spring_stiffness(k)[0], np.kron([[1, -1], [-1, 1]], np.diag(k[0])))
 
 
 def test_bad_input_raises():
     with pytest.raises(ValueError, match="shape"):
-        spring_stiffness(np.ones((2, 3)))
+        two_node_spring_stiffness(np.ones((2, 3)))
     with pytest.raises(ValueError, match="orthonormal"):
-        spring_to_ground_stiffness(np.ones((1, 6)), 2 * np.eye(3)[None])
+        ground_spring_stiffness(np.ones((1, 6)), 2 * np.eye(3)[None])
+
+
+def test_damper_matrices_closed_form():
+    # a dashpot c between the same DOF of two nodes: f = c (v1 - v2) on node 1, the opposite on
+    # node 2, i.e. C = [[diag(c), -diag(c)], [-diag(c), diag(c)]]; to ground C = diag(c)
+    c = np.array([[1.0e3, 2.0e3, 3.0e3, 10.0, 20.0, 30.0], [4.0, 5.0, 6.0, 7.0, 8.0, 9.0]])
+    C2 = two_node_damper_damping(c)
+    Cg = ground_damper_damping(c)
+    for e in range(2):
+        assert np.array_equal(C2[e], np.kron([[1, -1], [-1, 1]], np.diag(c[e])))
+        assert np.array_equal(Cg[e], np.diag(c[e]))
+    with pytest.raises(ValueError, match="damping must have shape"):
+        two_node_damper_damping(np.ones((1, 5)))

@@ -1,6 +1,8 @@
-"""Element results from nodal displacements: shell stress resultants, beam end forces, spring forces.
+"""Stress recovery: element results from nodal displacements, per element kind as cell arrays.
 
-Returned per element kind as cell arrays in the order of the model's element groups.
+Shells: stress resultants N, M, Q and surface von Mises stress at the element centre; beams:
+end forces and axial force; linear springs: force on the first node. Each kind's result
+kernel comes from :data:`hullvib.elements.kinds.ELEMENT_KINDS`.
 """
 
 from __future__ import annotations
@@ -8,38 +10,27 @@ from __future__ import annotations
 import numpy as np
 
 from ..assembly import element_dof_map
+from .kinds import ELEMENT_KINDS
 
 
 def element_results(model, U: np.ndarray, chunk: int = 200_000) -> dict[str, dict[str, np.ndarray]]:
-    """Cell data for every element group of ``model`` given full displacements ``U`` (nn, 6)."""
-    from . import beam, mitc4, spring, tria
+    """Cell data for every element group of ``model`` given full displacements ``U`` (nn, 6).
 
+    Returns ``{kind: {name: (ne, ...) array}}`` in the order of the model's element groups,
+    for the kinds with a result kernel; element frames (``axes``) are left out.
+    """
     u = U.ravel()
     P = model.points
     out: dict[str, dict[str, np.ndarray]] = {}
     for kind, g in model.groups.items():
-        p = g.props
+        spec = ELEMENT_KINDS.get(kind)
+        if spec is None or spec.results is None:
+            continue
         parts = []
         for s in range(0, g.n, chunk):
             sl = slice(s, min(s + chunk, g.n))
-            ue = u[element_dof_map(g.conn[sl])]
-            if kind == "quad":
-                r = mitc4.shell_mitc4_resultants(P[g.conn[sl]], p["thickness"][sl], p["E"][sl], p["nu"][sl], ue,
-                                                 p["offset"][sl])
-            elif kind == "tria":
-                r = tria.shell_tria3_resultants(P[g.conn[sl]], p["thickness"][sl], p["E"][sl], p["nu"][sl], ue,
-                                                p["offset"][sl])
-            elif kind == "beam":
-                f = beam.beam_end_forces(P[g.conn[sl]], p["orientation"][sl], p["E"][sl], p["G"][sl], p["A"][sl],
-                                         p["Iy"][sl], p["Iz"][sl], p["J"][sl], p["Asy"][sl], p["Asz"][sl], ue)
-                r = {"end_forces": f, "axial_force": -f[:, 0]}
-            elif kind in ("spring", "ground_spring"):
-                ke = (spring.spring_stiffness(p["k"][sl], p["axes"][sl] if "axes" in p else None) if kind == "spring"
-                      else spring.spring_to_ground_stiffness(p["k"][sl], None))
-                fe = np.einsum("eij,ej->ei", ke, ue)
-                r = {"force": fe[:, :6]}
-            else:
-                continue
+            conn = g.conn[sl]
+            r = spec.results(P[conn], {k: v[sl] for k, v in g.props.items()}, u[element_dof_map(conn)])
             parts.append({k: v for k, v in r.items() if k != "axes"})
         if parts:
             out[kind] = {k: np.concatenate([q[k] for q in parts]) for k in parts[0]}
