@@ -12,6 +12,8 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
 
 REPO = Path(__file__).resolve().parents[1]
 EXAMPLES = REPO / "cases" / "examples"
@@ -75,3 +77,32 @@ def result_files(folder) -> list[str]:
     if not folder.exists():
         return []
     return sorted(str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file())
+
+
+def reference_newmark(K, C, M, dt, nsteps, p, u0=None, v0=None, beta=0.25, gamma=0.5):
+    """Independent Newmark recursion, Chopra Table 5.4.2 (incremental form) on dense matrices.
+
+    ``p(i) -> (n,)`` is the effective load at step ``i`` (time ``i dt``). Returns u, v, a as
+    ``(nsteps + 1, n)`` arrays.
+    """
+    K, C, M = (np.asarray(A.toarray() if sp.issparse(A) else A, dtype=float) for A in (K, C, M))
+    n = K.shape[0]
+    u = np.zeros((nsteps + 1, n))
+    v = np.zeros((nsteps + 1, n))
+    a = np.zeros((nsteps + 1, n))
+    u[0] = 0.0 if u0 is None else u0
+    v[0] = 0.0 if v0 is None else v0
+    a[0] = np.linalg.solve(M, p(0) - C @ v[0] - K @ u[0])
+    A1 = M / (beta * dt) + gamma / beta * C
+    B1 = M / (2.0 * beta) + dt * (gamma / (2.0 * beta) - 1.0) * C
+    k_hat = sla.lu_factor(K + gamma / (beta * dt) * C + M / (beta * dt * dt))
+    p_prev = p(0)
+    for i in range(nsteps):
+        p_next = p(i + 1)
+        dp_hat = p_next - p_prev + A1 @ v[i] + B1 @ a[i]
+        du = sla.lu_solve(k_hat, dp_hat)
+        dv = gamma / (beta * dt) * du - gamma / beta * v[i] + dt * (1.0 - gamma / (2.0 * beta)) * a[i]
+        da = du / (beta * dt * dt) - v[i] / (beta * dt) - a[i] / (2.0 * beta)
+        u[i + 1], v[i + 1], a[i + 1] = u[i] + du, v[i] + dv, a[i] + da
+        p_prev = p_next
+    return u, v, a

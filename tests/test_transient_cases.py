@@ -1,4 +1,10 @@
-"""Transient analyses through the case-file path (issue 6): direct vs modal, the hull bump case."""
+"""Transient analyses through the case-file path: a plate on springs over a bump, the hull bump case.
+
+Reference for the plate: made rigid (E x 1e4), it is a heave and a pitch oscillator on the four
+corner springs, integrated by the independent Newmark recursion of ``conftest.reference_newmark``
+(Chopra, *Dynamics of Structures*, Table 5.4.2) with masses and inertias summed by hand from the
+lumped masses (``rho t A / 4`` per element node, the equal share of the point mass).
+"""
 
 from __future__ import annotations
 
@@ -11,6 +17,8 @@ import sys
 import meshio
 import numpy as np
 import pytest
+
+from conftest import reference_newmark
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -29,7 +37,12 @@ def _history(out):
     return {h: data[:, i] for i, h in enumerate(header)}
 
 
-def _plate_on_springs(folder, method: str, modes: int = 0) -> str:
+PLATE_E, PLATE_RHO, PLATE_T, PLATE_MASS, SPRING_KZ = 210e9, 7850.0, 0.01, 400.0, 1e5
+BUMP_H, BUMP_L, BUMP_START, SPEED = 0.02, 0.5, 0.5, 10.0 / 3.6
+DT, DURATION = 0.002, 1.5
+
+
+def _plate_on_springs(folder, method: str, modes: int = 0, E: float = PLATE_E) -> str:
     """A 2 m x 1.5 m steel plate on four corner springs whose ground ends cross a haversine bump."""
     n, m = 8, 6
     x = np.linspace(0, 2.0, n + 1)
@@ -48,26 +61,26 @@ def _plate_on_springs(folder, method: str, modes: int = 0) -> str:
                            "legs": [np.array([], int), np.arange(4)]},
                 point_sets={"ground": gids, "centre": np.array([idx[n // 2, m // 2]]),
                             "edge": np.array([idx[-1, m // 2]])}).write(os.path.join(folder, "plate.inp"))
-    path = os.path.join(folder, f"plate_{method}.toml")
+    path = os.path.join(folder, f"plate_{method}_{E:g}.toml")
     with open(path, "w") as fh:
         fh.write(f"""
 title = "plate on springs over a bump ({method})"
 [mesh]
 file = "plate.inp"
 [materials.steel]
-E = 210e9
+E = {E!r}
 nu = 0.3
-rho = 7850.0
+rho = {PLATE_RHO}
 [[shells]]
 set = "plate"
 material = "steel"
-thickness = 0.01
+thickness = {PLATE_T}
 [[springs]]
 set = "legs"
-stiffness = [2e5, 2e5, 1e5, 0.0, 0.0, 0.0]
+stiffness = [2e5, 2e5, {SPRING_KZ}, 0.0, 0.0, 0.0]
 [[masses]]
 nodes = "plate"
-mass = 400.0
+mass = {PLATE_MASS}
 distribute = "equal"
 [[supports]]
 nodes = "ground"
@@ -75,11 +88,11 @@ fix = ["ux", "uy", "uz"]
 driven = "terrain"
 [terrain]
 profile = "haversine"
-height = 0.02
-length = 0.5
-start = 0.5
+height = {BUMP_H}
+length = {BUMP_L}
+start = {BUMP_START}
 [motion]
-speed_kmh = 10.0
+speed_kmh = {SPEED * 3.6!r}
 [[probes]]
 name = "centre"
 nodes = "centre"
@@ -89,14 +102,68 @@ nodes = "edge"
 [analysis]
 type = "transient"
 method = "{method}"
-dt = 0.002
-duration = 1.5
+dt = {DT}
+duration = {DURATION}
 """ + (f"modes = {modes}\n" if modes else ""))
     return path
 
 
+def _rigid_plate_reference():
+    """Heave z and pitch p (uz = z + p (x - 1)) of the rigid plate; returns t, uz/vz/az at x = 1 and x = 2.
+
+    Lumped masses on the 8 x 6 grid of 0.25 m squares: rho t A / 4 per element node (trapezoidal
+    weights 1/2 at the edges in x and y), the point mass shared equally by the 63 nodes, the rotary
+    inertia rho t^3 / 12 per area about y. Corner springs kz at x = 0 and x = 2 (x - 1 = -+1), so
+    heave and pitch decouple: m z'' + 4 kz z = kz sum(zg), I p'' + 4 kz p = kz sum((x - 1) zg).
+    """
+    x = np.linspace(0.0, 2.0, 9)
+    wx = np.full(9, 0.25)
+    wx[[0, -1]] = 0.125
+    plate_mass = PLATE_RHO * PLATE_T * 1.5 * 2.0
+    m_heave = plate_mass + PLATE_MASS
+    I_pitch = (PLATE_RHO * PLATE_T * 1.5 * np.sum(wx * (x - 1.0) ** 2) + PLATE_MASS / 63 * 7 * np.sum((x - 1.0) ** 2)
+               + PLATE_RHO * PLATE_T**3 / 12 * 3.0)
+    nsteps = int(round(DURATION / DT))
+    t = DT * np.arange(nsteps + 1)
+
+    def ground(s):  # haversine footprint [0, L]
+        return np.where((s >= 0) & (s <= BUMP_L), 0.5 * BUMP_H * (1 - np.cos(2 * np.pi * s / BUMP_L)), 0.0)
+
+    s_front = SPEED * t - BUMP_START  # front corners (x = 2) meet the bump first, the rear ones 2 m later
+    z_front, z_rear = ground(s_front), ground(s_front - 2.0)
+    heave_load = SPRING_KZ * 2.0 * (z_front + z_rear)
+    pitch_load = SPRING_KZ * 2.0 * (z_front - z_rear)
+    K = np.diag([4 * SPRING_KZ, 4 * SPRING_KZ])
+    M = np.diag([m_heave, I_pitch])
+    u, v, a = reference_newmark(K, np.zeros((2, 2)), M, DT, nsteps, lambda i: np.array([heave_load[i], pitch_load[i]]),
+                                beta=0.3025, gamma=0.6)  # the case defaults
+    centre = {"uz": u[:, 0], "vz": v[:, 0], "az": a[:, 0]}
+    edge = {"uz": u[:, 0] + u[:, 1], "vz": v[:, 0] + v[:, 1], "az": a[:, 0] + a[:, 1]}
+    return t, {"centre": centre, "edge": edge}
+
+
+@pytest.mark.parametrize("method, modes", [("direct", 0), ("modal", 12)])
+def test_rigid_plate_on_springs_matches_heave_pitch_oscillators(tmp_path, method, modes):
+    # E x 1e4 puts the first plate-bending mode ~100 x above pitch (6.4 Hz) and heave (4.0 Hz):
+    # the flexible part of the response is quasi-static, (f_rigid / f_flex)^2 ~ 1e-4 of it
+    case = _plate_on_springs(tmp_path, method, modes=modes, E=PLATE_E * 1e4)
+    _run(case, tmp_path / "out")
+    h = _history(tmp_path / "out")
+    t, ref = _rigid_plate_reference()
+    np.testing.assert_allclose(h["time_s"], t, rtol=0, atol=1e-12)
+    for probe in ("centre", "edge"):
+        for comp in ("uz", "vz", "az"):
+            expected = ref[probe][comp]
+            scale = np.abs(expected).max()
+            assert scale > 0
+            err = np.abs(h[f"{probe}.{comp}"] - expected).max() / scale
+            assert err < 2e-3, (probe, comp, err)
+
+
 def test_direct_and_modal_superposition_agree_on_a_plate(tmp_path):
-    # enough modes (all below ~10x the excitation's frequency content) reproduce the direct solution
+    """Cross-check of the two methods of the code on the flexible plate (the independent reference
+    is the rigid-plate test above): modes up to ~10x the excitation's frequency content reproduce
+    the direct solution."""
     direct = _plate_on_springs(tmp_path, "direct")
     modal = _plate_on_springs(tmp_path, "modal", modes=60)
     _run(direct, tmp_path / "d")
