@@ -58,7 +58,8 @@ modes = 25
 
 def run_one(path: str, method: str, solver: str) -> dict:
     from hullvib.case import load_case
-    from hullvib.run import prepare, run_modal
+    from hullvib.analyses.modal import run_modal
+    from hullvib.prepare import prepare
 
     case = load_case(path)
     case.data["analysis"]["method"] = method
@@ -68,7 +69,7 @@ def run_one(path: str, method: str, solver: str) -> dict:
     res = run_modal(prep)
     total = time.perf_counter() - t0
     return {"dofs": prep.model.ndof, "free": prep.reduction.nf, "method": method, "solver": solver,
-            "total_s": total, "timings": prep.timings, "f1_hz": float(res.frequencies_hz[0]),
+            "total_s": total, "timings": dict(res.timings), "f1_hz": float(res.frequencies_hz[0]),
             "f25_hz": float(res.frequencies_hz[-1]), "sturm_ok": res.summary["sturm_check"]["ok"],
             "peak_rss_GiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024**2}
 

@@ -5,7 +5,8 @@ import os
 import time
 
 from hullvib.case import load_case
-from hullvib.transient import prepare_transient, run_transient
+from hullvib.prepare import prepare
+from hullvib.transient import build_transient_setup, run_transient
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -14,9 +15,10 @@ def main():
     for v in (20, 40):
         case = load_case(os.path.join(ROOT, "cases", "ride18", f"apg_{v}kmh.toml"))
         t0 = time.perf_counter()
-        prep = prepare_transient(case)
+        prep = prepare(case)
+        setup = build_transient_setup(prep)
         t1 = time.perf_counter()
-        res = run_transient(prep)
+        res = run_transient(prep, setup)
         t2 = time.perf_counter()
         info = res.summary["solver_info"]
         T = res.summary["duration"]
@@ -25,7 +27,7 @@ def main():
               f"Newton iterations mean {info['iterations_mean']:.2f} max {info['iterations_max']}")
         print(f"  stepping loop {loop:.3f} s = {10 * loop / T:.3f} s per simulated 10 s "
               f"({info['nsteps'] / loop:.0f} steps/s)")
-        print(f"  integration incl. terrain and setup {prep.timings.get('integration', t2 - t1):.2f} s, "
+        print(f"  integration incl. terrain and setup {res.timings.get('integration', t2 - t1):.2f} s, "
               f"prepare {t1 - t0:.2f} s, total {t2 - t0:.2f} s")
 
 

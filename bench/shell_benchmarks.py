@@ -5,7 +5,7 @@ docs/elements.md between ``<!-- benchmarks:begin -->`` and ``<!-- benchmarks:end
 
 * Scordelis-Lo roof and both simply supported plates go through the real case-file
   path: a mesh file and a TOML case in a temporary folder, ``hullvib.case.load_case``,
-  ``hullvib.run.prepare`` and ``run_static`` / ``run_modal``.
+  ``hullvib.prepare.prepare`` and ``run_static`` / ``run_modal``.
 * Pinched cylinder, twisted beam and clamped plate call the kernels directly
   (``shell_mitc4_stiffness`` / ``shell_tria3_stiffness``, ``hullvib.assembly.assemble_csr``,
   scipy ``spsolve``).
@@ -66,7 +66,9 @@ def run_case(folder, points, quads, point_sets, body: str, analysis: str):
     import meshio
 
     from hullvib.case import load_case
-    from hullvib.run import prepare, run_modal, run_static
+    from hullvib.analyses.modal import run_modal
+    from hullvib.analyses.static import run_static
+    from hullvib.prepare import prepare
 
     meshio.Mesh(points, [("quad", quads)], cell_sets={"shell": [np.arange(len(quads))]},
                 point_sets={k: np.asarray(v) for k, v in point_sets.items()}).write(os.path.join(folder, "mesh.inp"))

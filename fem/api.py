@@ -1,20 +1,119 @@
-"""Public Python API: run a case and get result objects, without writing files."""
+"""Public Python API: run a case and get result objects, without writing files.
+
+>>> from hullvib import api
+>>> result = api.run_case("cases/examples/cantilever_modal.toml")   # or a dict of tables
+>>> result.frequencies_hz                                            # doctest: +SKIP
+>>> api.write_results(result, "results/cantilever")                 # the files `hullvib run` writes
+
+Stages (each returns a frozen object; nothing writes back into an earlier one)::
+
+    load_case -> prepare (mesh, model, K and M, constraints) -> run_static / run_modal /
+    run_transient -> StaticResult / ModalResult / TransientResult -> write_results, figures
+
+Like the command line, this module joins the solver with post-processing.
+"""
 
 from __future__ import annotations
 
-from pathlib import Path
+import os
+from typing import Mapping
+
+from .analyses.modal import run_modal
+from .analyses.static import run_static
+from .case import Case, load_case
+from .prepare import PreparedModel, model_geometry, model_summary, prepare
+from .results import CaseInfo, ModalResult, ModelGeometry, StaticResult, TransientResult
+from .transient import TransientSetup, build_transient_setup, run_transient
+
+__all__ = [
+    "Case", "CaseInfo", "ModalResult", "ModelGeometry", "PreparedModel", "StaticResult", "TransientResult",
+    "TransientSetup", "TransientStatistics", "build_transient_setup", "load", "model_geometry_of",
+    "model_summary", "prepare", "probe_figures", "ride_figures", "render_mesh", "run", "run_case", "run_modal",
+    "run_static", "run_transient", "statistics", "write_results",
+]
 
 
-def run_case(case):
-    """Run a case file and return its result object (static, modal or transient)."""
-    from .case import load_case
-    from .run import prepare, run_modal, run_static
+def load(case, base_dir: str | os.PathLike | None = None) -> Case:
+    """A validated :class:`~hullvib.case.Case` from a case file path, a dict of tables or a Case.
 
-    c = load_case(str(case))
-    kind = c.data["analysis"]["type"]
+    A dict holds the tables of a case file (``{"mesh": {"file": ...}, "analysis": {...}, ...}``);
+    its relative file names are taken relative to ``base_dir`` (default: the current folder).
+    """
+    if isinstance(case, Case):
+        return case
+    if isinstance(case, Mapping):
+        return load_case(dict(case), base_dir=os.fspath(base_dir) if base_dir is not None else None)
+    return load_case(os.fspath(case))
+
+
+def run(prep: PreparedModel, progress=None):
+    """Run the analysis the prepared case asks for; returns its result object."""
+    kind = prep.case.data["analysis"]["type"]
     if kind == "transient":
-        from .transient import prepare_transient, run_transient
-
-        return run_transient(prepare_transient(c))
-    prep = prepare(c)
+        return run_transient(prep, build_transient_setup(prep), progress=progress)
     return run_modal(prep) if kind == "modal" else run_static(prep)
+
+
+def run_case(case, base_dir: str | os.PathLike | None = None, progress=None):
+    """Run a case (file path, dict of tables or :class:`~hullvib.case.Case`) and return its result.
+
+    Returns a :class:`~hullvib.results.StaticResult`, :class:`~hullvib.results.ModalResult` or
+    :class:`~hullvib.results.TransientResult`; nothing is written to disk.
+    """
+    return run(prepare(load(case, base_dir)), progress=progress)
+
+
+def write_results(result, folder: str | os.PathLike, total_time_s: float | None = None) -> str:
+    """Write ``result`` into ``folder`` (created if missing) exactly as ``hullvib run`` does; returns the folder."""
+    from .post.report import write_results as write
+
+    folder = os.path.abspath(os.fspath(folder))
+    os.makedirs(folder, exist_ok=True)
+    write(result, folder, total_time_s)
+    return folder
+
+
+def statistics(result: TransientResult):
+    """Per-probe peak / RMS / dominant frequency and, with a ``[ride]`` table, the ride metrics
+    (a :class:`hullvib.post.report.TransientStatistics`)."""
+    from .post.report import transient_statistics
+
+    return transient_statistics(result)
+
+
+def probe_figures(result: TransientResult, probe: str, quantity: str = "acceleration"):
+    """(history, amplitude spectrum) :class:`matplotlib.figure.Figure` of one probe of a transient result."""
+    from .post.plots import probe_figures as figures
+    from .post.report import plot_title
+
+    return figures(plot_title(result), probe, result.time, result.columns, quantity)
+
+
+def ride_figures(result: TransientResult):
+    """(accelerations, spectra) :class:`matplotlib.figure.Figure` of the ride signals of a transient result."""
+    from .post.ride import ride_figures as figures
+
+    if not result.case.ride:
+        raise ValueError("the case has no [ride] table")
+    return figures(result.case.title, result.time, result.columns, dict(result.case.ride))
+
+
+def model_geometry_of(case, base_dir: str | os.PathLike | None = None) -> ModelGeometry:
+    """Nodes and element connectivity by set of a case's model (no assembly, no analysis)."""
+    from .mesh import read_mesh
+    from .model import build_model
+
+    c = load(case, base_dir)
+    return model_geometry(build_model(c, read_mesh(c.resolve("mesh.file", c.data["mesh"]["file"]))))
+
+
+def render_mesh(source, out: str, **options) -> str:
+    """:func:`hullvib.post.render.render_mesh` that also takes a case (file path ending in .toml or a dict)."""
+    from .post.render import render_mesh as render
+
+    if isinstance(source, Mapping) or (isinstance(source, (str, os.PathLike))
+                                       and os.fspath(source).lower().endswith(".toml")
+                                       and os.path.isfile(os.fspath(source))):
+        source = model_geometry_of(source)
+    return render(source, out, **options)
+

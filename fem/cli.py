@@ -118,52 +118,51 @@ def cmd_run(args) -> int:
     if args.out is None and out_arg is not None:
         out_arg = case.resolve("output.folder", out_arg)
     folder = _output_folder(case, out_arg)
-    from .run import model_summary, prepare  # heavy imports only once the case file is valid
+    from .prepare import model_summary, prepare  # heavy imports only once the case file is valid
 
     kind = case.data["analysis"]["type"]
+    prep = prepare(case)
+    setup = None
     if kind == "transient":
-        from .transient import prepare_transient
+        from .transient import build_transient_setup
 
-        prep = prepare_transient(case)
-    else:
-        prep = prepare(case)
+        setup = build_transient_setup(prep)
     info = model_summary(prep)
     _say(args, f"{case.title}: {info['nodes']} nodes, {info['dofs']} DOFs ({info['free_dofs']} free), "
                f"mass {info['total_mass_kg']:.6g} kg")
     if kind == "static":
-        from .run import run_static
-        from hullvib.post.report import write_static_outputs
+        from .analyses.static import run_static
+        from hullvib.post.report import format_static_lines, write_static_outputs
 
         result = run_static(prep)
-        write_static_outputs(folder, prep, result, info, t_start)
-        _say(args, f"peak displacement {result.summary['peak_displacement_m']:.6g} m at "
-                   f"{result.summary['peak_displacement_node']}")
-        if "max_von_mises_Pa" in result.summary:
-            _say(args, f"max von Mises stress {result.summary['max_von_mises_Pa'] / 1e6:.6g} MPa")
+        write_static_outputs(folder, result, time.perf_counter() - t_start)
+        for line in format_static_lines(result):
+            _say(args, line)
     elif kind == "modal":
-        from .run import run_modal
+        from .analyses.modal import run_modal
         from hullvib.post.report import format_mode_table, write_modal_outputs
 
         result = run_modal(prep)
-        write_modal_outputs(folder, prep, result, info, t_start)
+        write_modal_outputs(folder, result, time.perf_counter() - t_start)
         _say(args, format_mode_table(result))
         sc = result.summary.get("sturm_check")
         if sc is not None and sc.get("ok") is not True:
             print(f"hullvib: warning: {sc['message']}", file=sys.stderr)
     else:
         from .transient import run_transient
-        from hullvib.post.report import write_transient_outputs
+        from hullvib.post.report import format_probe_lines, transient_statistics, write_transient_outputs
 
         progress = None
         if not args.quiet and sys.stdout.isatty():
             from hullvib.post.progress import ProgressBar
 
             progress = ProgressBar()
-        result = run_transient(prep, progress=progress)
-        write_transient_outputs(folder, prep, result, info, t_start)
-        for line in result.summary.get("report_lines", []):
+        result = run_transient(prep, setup, progress=progress)
+        stats = transient_statistics(result)
+        write_transient_outputs(folder, result, time.perf_counter() - t_start, stats)
+        for line in format_probe_lines(stats):
             _say(args, line)
-    timings = " ".join(f"{k} {v:.2f}s" for k, v in prep.timings.items())
+    timings = " ".join(f"{k} {v:.2f}s" for k, v in result.timings.items())
     _say(args, f"timings: {timings}; total {time.perf_counter() - t_start:.2f}s")
     _say(args, f"results in {os.path.relpath(folder)}")
     return 0
@@ -173,15 +172,14 @@ def cmd_info(args) -> int:
     import json
 
     from .case import load_case
-    from .run import model_summary, prepare
+    from .prepare import model_summary, prepare
 
     case = load_case(args.case, require_analysis=False)
+    prep = prepare(case)
     if case.data["analysis"]["type"] == "transient":
-        from .transient import prepare_transient
+        from .transient import build_transient_setup
 
-        prep = prepare_transient(case)
-    else:
-        prep = prepare(case)
+        build_transient_setup(prep)  # reports bad [motion], [terrain] and [[probes]] as `run` would
     info = model_summary(prep)
     if args.quiet:
         return 0

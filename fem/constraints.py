@@ -17,7 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .errors import ModelError
-from .model import Model
+from .model import Model, gravity_load
 
 
 def _skew(d: np.ndarray) -> np.ndarray:
@@ -65,7 +65,7 @@ def distributing_link_rows(points: np.ndarray, reference: int, nodes: np.ndarray
     return rows.ravel(), cols.ravel(), G.ravel()
 
 
-@dataclass
+@dataclass(frozen=True)
 class Reduction:
     """Map between full DOFs and the free / supported partitions."""
 
@@ -82,19 +82,30 @@ class Reduction:
     def nf(self) -> int:
         return len(self.free)
 
-    def project(self, A: sp.spmatrix, rows: str, cols: str) -> sp.csr_matrix:
-        """``T_rows^T A T_cols`` for partitions 'f' or 'p'."""
-        if self.simple:
-            r = self.free if rows == "f" else self.supported
-            c = self.free if cols == "f" else self.supported
-            return A.tocsr()[r][:, c].tocsr()
-        Tr = self.T_f if rows == "f" else self.T_p
-        Tc = self.T_f if cols == "f" else self.T_p
-        return (Tr.T @ (A @ Tc)).tocsr()
+    def ff(self, A: sp.spmatrix) -> sp.csr_matrix:
+        """Free-free block ``T_f^T A T_f`` (e.g. K_ff, M_ff)."""
+        return self._block(A, self.free, self.T_f, self.free, self.T_f)
 
-    def project_vector(self, f: np.ndarray, part: str = "f") -> np.ndarray:
-        T = self.T_f if part == "f" else self.T_p
-        return T.T @ f
+    def fp(self, A: sp.spmatrix) -> sp.csr_matrix:
+        """Free-supported coupling block ``T_f^T A T_p`` (e.g. K_fp)."""
+        return self._block(A, self.free, self.T_f, self.supported, self.T_p)
+
+    def pp(self, A: sp.spmatrix) -> sp.csr_matrix:
+        """Supported-supported block ``T_p^T A T_p``."""
+        return self._block(A, self.supported, self.T_p, self.supported, self.T_p)
+
+    def _block(self, A, rows, T_rows, cols, T_cols) -> sp.csr_matrix:
+        if self.simple:  # T is a plain selection: slice instead of multiplying
+            return A.tocsr()[rows][:, cols].tocsr()
+        return (T_rows.T @ (A @ T_cols)).tocsr()
+
+    def free_part(self, f: np.ndarray) -> np.ndarray:
+        """``T_f^T f``: a full load vector (or its columns) on the free DOFs."""
+        return self.T_f.T @ f
+
+    def supported_part(self, f: np.ndarray) -> np.ndarray:
+        """``T_p^T f``: a full vector (or its columns) on the supported DOFs."""
+        return self.T_p.T @ f
 
     def expand(self, u_f: np.ndarray, u_p: np.ndarray | None = None) -> np.ndarray:
         """Full DOF vector(s) from free (and supported) values; works on (nf,) or (nf, k)."""
@@ -171,7 +182,7 @@ def build_reduction(model: Model, K: sp.spmatrix, M: sp.spmatrix, extra_loaded: 
     unstiff = candidates[unstiff_mask[candidates]]
     loaded = np.abs(model.force) > 0
     if model.gravity.any():
-        loaded = loaded | (M @ _gravity_pattern(model.n_nodes, model.gravity) != 0)
+        loaded = loaded | (gravity_load(model, M) != 0)
     if extra_loaded is not None:
         loaded = loaded | extra_loaded
     if not simple:
@@ -190,8 +201,3 @@ def build_reduction(model: Model, K: sp.spmatrix, M: sp.spmatrix, extra_loaded: 
     return Reduction(ndof=ndof, free=free, supported=fixed, T_f=T_f, T_p=T_p,
                      dependent=dependent, removed=removed, simple=simple)
 
-
-def _gravity_pattern(n_nodes: int, g: np.ndarray) -> np.ndarray:
-    a = np.zeros((n_nodes, 6))
-    a[:, :3] = g
-    return a.ravel()

@@ -1,6 +1,7 @@
 """Mass properties of a model from its mass matrix: total mass, centre of gravity, inertia tensor.
 
-With R the (ndof, 6) rigid-body modes about the origin (unit translations, unit small
+With R the (ndof, 6) rigid-body vectors about the origin
+(:func:`hullvib.analyses.modal_quantities.rigid_body_vectors`) (unit translations, unit small
 rotations), R^T M R = [[m I, -m skew(c)], [m skew(c), J_O]] for a rigid body; the CG c and
 the inertia J_G = J_O - m (|c|^2 I - c c^T) follow. This holds for any mass matrix that
 represents rigid motion exactly, including rotary inertia and masses tied by links.
@@ -13,22 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-
-def rigid_body_modes(points: np.ndarray, ref=(0.0, 0.0, 0.0)) -> np.ndarray:
-    """(6 nn, 6) unit translations x, y, z and small rotations about axes through ``ref``."""
-    nn = len(points)
-    d = points - np.asarray(ref, float)
-    R = np.zeros((nn, 6, 6))
-    R[:, 0:3, 0:3] = np.eye(3)
-    R[:, 3:6, 3:6] = np.eye(3)
-    # u = theta x d  ->  columns: rotation about x gives (0, -dz, dy), etc.
-    R[:, 0, 4], R[:, 0, 5] = d[:, 2], -d[:, 1]
-    R[:, 1, 3], R[:, 1, 5] = -d[:, 2], d[:, 0]
-    R[:, 2, 3], R[:, 2, 4] = d[:, 1], -d[:, 0]
-    return R.reshape(6 * nn, 6)
+from .analyses.modal_quantities import rigid_body_vectors
 
 
-@dataclass
+@dataclass(frozen=True)
 class MassProperties:
     mass: float
     cg: np.ndarray             # (3,)
@@ -40,7 +29,7 @@ class MassProperties:
 
 
 def mass_properties(M: sp.spmatrix, points: np.ndarray) -> MassProperties:
-    R = rigid_body_modes(points)
+    R = rigid_body_vectors(points, (0.0, 0.0, 0.0))
     MR = R.T @ (M @ R)
     MR = 0.5 * (MR + MR.T)
     m = float(np.mean(np.diag(MR)[:3]))

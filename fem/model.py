@@ -96,7 +96,7 @@ class Model:
         return f"{self.node_name(dof // 6)} {DOF_NAMES[dof % 6]}"
 
 
-def _node_set(case: Case, mesh: Mesh, name: str, key: str) -> np.ndarray:
+def node_set(case: Case, mesh: Mesh, name: str, key: str) -> np.ndarray:
     try:
         nodes = mesh.nodes_of(name)
     except KeyError:
@@ -253,7 +253,7 @@ def build_model(case: Case, mesh: Mesh) -> Model:
                 p["axes"] = _spring_axes(case, mesh.points[conn], f"{key}.axes")
             groups_parts.setdefault("spring", []).append((conn, p, np.full(ne, set_index(s["set"])), idx))
         else:
-            nodes = _node_set(case, mesh, s["nodes"], f"{key}.nodes")
+            nodes = node_set(case, mesh, s["nodes"], f"{key}.nodes")
             if axes_kind == "element":
                 raise case.error(f"{key}.axes", "springs to ground have no element axis; use 'global'")
             ne = len(nodes)
@@ -281,7 +281,7 @@ def build_model(case: Case, mesh: Mesh) -> Model:
             groups_parts.setdefault("damper", []).append(
                 (conn, {"c": np.tile(c, (len(conn), 1))}, np.full(len(conn), set_index(d["set"])), idx))
         else:
-            nodes = _node_set(case, mesh, d["nodes"], f"{key}.nodes")
+            nodes = node_set(case, mesh, d["nodes"], f"{key}.nodes")
             groups_parts.setdefault("ground_damper", []).append(
                 (nodes[:, None], {"c": np.tile(c, (len(nodes), 1))}, np.full(len(nodes), set_index(d["nodes"])), None))
 
@@ -315,7 +315,7 @@ def build_model(case: Case, mesh: Mesh) -> Model:
     n_total = n_mesh
     for i, m in enumerate(case.get("masses", [])):
         key = f"masses[{i}]"
-        nodes = _node_set(case, mesh, m["nodes"], f"{key}.nodes")
+        nodes = node_set(case, mesh, m["nodes"], f"{key}.nodes")
         mass = float(m["mass"])
         if not mass > 0:
             raise case.error(f"{key}.mass", f"must be positive, got {mass}")
@@ -351,19 +351,19 @@ def build_model(case: Case, mesh: Mesh) -> Model:
 
     for i, d in enumerate(case.get("distributing_links", [])):
         key = f"distributing_links[{i}]"
-        ref = _node_set(case, mesh, d["reference"], f"{key}.reference")
+        ref = node_set(case, mesh, d["reference"], f"{key}.reference")
         if len(ref) != 1:
             raise case.error(f"{key}.reference", f"set '{d['reference']}' must hold exactly one node, it has {len(ref)}")
-        nodes = _node_set(case, mesh, d["nodes"], f"{key}.nodes")
+        nodes = node_set(case, mesh, d["nodes"], f"{key}.nodes")
         rbe3.append(DistributingLink(int(ref[0]), nodes[nodes != ref[0]], np.ones(int((nodes != ref[0]).sum()))))
 
     rbe2 = []
     for i, r in enumerate(case.get("rigid_links", [])):
         key = f"rigid_links[{i}]"
-        master = _node_set(case, mesh, r["master"], f"{key}.master")
+        master = node_set(case, mesh, r["master"], f"{key}.master")
         if len(master) != 1:
             raise case.error(f"{key}.master", f"set '{r['master']}' must hold exactly one node, it has {len(master)}")
-        slaves = _node_set(case, mesh, r["slaves"], f"{key}.slaves")
+        slaves = node_set(case, mesh, r["slaves"], f"{key}.slaves")
         slaves = slaves[slaves != master[0]]
         rbe2.append(RigidLink(int(master[0]), slaves))
 
@@ -374,7 +374,7 @@ def build_model(case: Case, mesh: Mesh) -> Model:
     supports = []
     for i, s in enumerate(case.get("supports", [])):
         key = f"supports[{i}]"
-        nodes = _node_set(case, mesh, s["nodes"], f"{key}.nodes")
+        nodes = node_set(case, mesh, s["nodes"], f"{key}.nodes")
         dofs = _dof_list(case, s.get("fix", "all"), f"{key}.fix")
         driven = s.get("driven")
         if driven is not None and driven != "terrain":
@@ -390,7 +390,7 @@ def build_model(case: Case, mesh: Mesh) -> Model:
         if "force" in ld or "moment" in ld:
             if "nodes" not in ld:
                 raise case.error(f"{key}.nodes", "required with 'force' or 'moment'")
-            nodes = _node_set(case, mesh, ld["nodes"], f"{key}.nodes")
+            nodes = node_set(case, mesh, ld["nodes"], f"{key}.nodes")
             share = 1.0 / len(nodes) if ld.get("total", False) else 1.0
             f6 = np.zeros(6)
             f6[:3] = ld.get("force", [0.0, 0.0, 0.0])
@@ -427,7 +427,7 @@ def _nonlinear_entry(case: Case, mesh: Mesh, entry: dict, key: str, kind: str, g
         name = entry["set"]
         ground = np.zeros(len(conn), bool)
     else:
-        nodes = _node_set(case, mesh, entry["nodes"], f"{key}.nodes")
+        nodes = node_set(case, mesh, entry["nodes"], f"{key}.nodes")
         conn = np.column_stack([nodes, nodes])
         name = entry["nodes"]
         ground = np.ones(len(conn), bool)
@@ -457,3 +457,22 @@ def _spring_axes(case: Case, xyz: np.ndarray, key: str) -> np.ndarray:
     ey /= np.linalg.norm(ey, axis=1, keepdims=True)
     ez = np.cross(ex, ey)
     return np.stack([ex, ey, ez], axis=1)
+
+
+def gravity_load(model: Model, M) -> np.ndarray:
+    """(ndof,) nodal gravity load ``M a_g``, ``a_g`` the gravity acceleration on every translation DOF.
+
+    Consistent with the mass matrix (lumped, rotary or link-distributed masses alike): the
+    load of a uniform acceleration field is the mass matrix times the rigid translation.
+    """
+    a = np.zeros((model.n_nodes, 6))
+    a[:, :3] = model.gravity
+    return M @ a.ravel()
+
+
+def total_load(model: Model, M) -> np.ndarray:
+    """(ndof,) the case's nodal forces and moments plus the gravity load."""
+    f = model.force.copy()
+    if model.gravity.any():
+        f += gravity_load(model, M)
+    return f

@@ -1,36 +1,130 @@
-"""Result containers handed from the analyses to post-processing."""
+"""Result objects handed from the analyses to post-processing (frozen: nothing downstream writes into them).
+
+Every result carries what the writers and pictures need, so ``hullvib.post`` never reads the
+case or rebuilds the model:
+
+* :class:`CaseInfo`: the case's title, path, analysis type, output options, ``[ride]`` table
+  and the model summary (nodes, DOFs, mass, CG, inertia);
+* :class:`ModelGeometry`: node coordinates and element connectivity with element-set names
+  (what VTK files and mesh pictures draw);
+* ``timings``: wall time of each stage (mesh read, model, assembly, constraints, analysis).
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Mapping
 
 import numpy as np
 
+from .case import DOF_NAMES
 
-@dataclass
+
+def frozen_mapping(d: Mapping | None = None) -> Mapping:
+    """A read-only view of a copy of ``d``."""
+    return MappingProxyType(dict(d or {}))
+
+
+@dataclass(frozen=True)
+class CellGroup:
+    """Connectivity of one element kind and the element set of each element."""
+
+    conn: np.ndarray            # (ne, nodes per element) 0-based node indices
+    set_id: np.ndarray          # (ne,) index into ModelGeometry.element_sets
+
+
+@dataclass(frozen=True)
+class ModelGeometry:
+    """Nodes and element connectivity of a model, by element kind and element set."""
+
+    points: np.ndarray                          # (nn, 3) mesh nodes, then reference nodes
+    n_mesh_nodes: int
+    groups: Mapping[str, CellGroup]             # kind ("beam", "quad", ...) -> cells
+    element_sets: tuple[str, ...]
+    node_labels: Mapping[int, str] = field(default_factory=frozen_mapping)  # reference nodes -> label
+
+    @property
+    def n_nodes(self) -> int:
+        return int(self.points.shape[0])
+
+    @property
+    def reference_points(self) -> np.ndarray:
+        """(nr, 3) the reference nodes appended after the mesh nodes (lumped masses)."""
+        return self.points[self.n_mesh_nodes:]
+
+    def node_name(self, node: int) -> str:
+        """Mesh node id (1-based, as in the mesh file) or the reference node's label."""
+        if node >= self.n_mesh_nodes:
+            return self.node_labels.get(node, f"reference node {node + 1}")
+        return f"node {node + 1}"
+
+    def dof_name(self, dof: int) -> str:
+        return f"{self.node_name(dof // 6)} {DOF_NAMES[dof % 6]}"
+
+    def blocks(self) -> list[tuple[str, str, np.ndarray]]:
+        """(element set name, kind, connectivity) per (kind, set) pair, in kind then set order."""
+        out = []
+        for kind, g in self.groups.items():
+            for sid in np.unique(g.set_id):
+                out.append((self.element_sets[int(sid)], kind, g.conn[g.set_id == sid]))
+        return out
+
+
+@dataclass(frozen=True)
+class CaseInfo:
+    """What the result files say about the case and the model."""
+
+    path: str
+    title: str
+    analysis: str                                   # "static", "modal" or "transient"
+    model: Mapping                                  # model summary (see hullvib.prepare.model_summary)
+    output: Mapping = field(default_factory=frozen_mapping)   # the case's [output] table
+    ride: Mapping | None = None                     # the case's [ride] table, if any
+
+
+@dataclass(frozen=True)
 class StaticResult:
     displacement: np.ndarray        # (nn, 6) full DOFs: ux uy uz rx ry rz
     reaction: np.ndarray            # (nn, 6) support reactions (zero elsewhere)
     load: np.ndarray                # (nn, 6) applied nodal loads incl. gravity
-    cell_data: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # kind -> name -> (ne, ...)
-    summary: dict = field(default_factory=dict)
+    supported_nodes: np.ndarray     # (k,) nodes with at least one supported DOF
+    cell_data: Mapping[str, Mapping[str, np.ndarray]]  # kind -> name -> (ne, ...)
+    summary: Mapping
+    case: CaseInfo
+    geometry: ModelGeometry
+    timings: Mapping[str, float]
 
 
-@dataclass
+@dataclass(frozen=True)
 class ModalResult:
     frequencies_hz: np.ndarray      # (n,)
     omega2: np.ndarray              # (n,)
     shapes: np.ndarray              # (n, nn, 6) mass-normalised, full DOFs
-    method: str = "arpack"
-    solver: str = ""
-    table: dict[str, np.ndarray] = field(default_factory=dict)   # per-mode columns for modes.csv
-    summary: dict = field(default_factory=dict)
+    method: str
+    solver: str
+    table: Mapping[str, np.ndarray]  # per-mode columns for modes.csv (kind, effective masses, ...)
+    summary: Mapping
+    case: CaseInfo
+    geometry: ModelGeometry
+    timings: Mapping[str, float]
+
+    @property
+    def kinds(self) -> list[str]:
+        return list(self.table.get("kind", []))
 
 
-@dataclass
-class TransientRunResult:
+@dataclass(frozen=True)
+class TransientResult:
     time: np.ndarray                 # (nt,)
-    columns: dict[str, np.ndarray]   # history name -> (nt,)
-    field_times: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    fields: np.ndarray | None = None  # (nfields, nn, 6) displacements
-    summary: dict = field(default_factory=dict)
+    columns: Mapping[str, np.ndarray]  # history name "<probe>.<component>" -> (nt,)
+    field_times: np.ndarray          # (nfields,)
+    fields: np.ndarray | None        # (nfields, nn, 6) displacements
+    summary: Mapping
+    case: CaseInfo
+    geometry: ModelGeometry
+    timings: Mapping[str, float]
+
+    @property
+    def probes(self) -> list[str]:
+        return list(self.summary.get("probes", {}))

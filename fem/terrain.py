@@ -8,7 +8,8 @@ moves in +x at constant speed ``v``; support (wheel) ``i`` sits at body position
     s_i(t) = v t - start - (x_front - x_i)
     z_i(t) = h(s_i),   dz_i/dt = v h'(s_i),   d2z_i/dt2 = v**2 h''(s_i).
 
-Derivatives are analytic (chain rule), never finite differences.
+Derivatives are analytic (chain rule), never finite differences. The support motion itself
+is :func:`hullvib.transient.prescribed_motion`.
 
 Obstacle shapes (``s`` measured from the obstacle's start ``at``, ``0 <= u < L``):
 
@@ -49,8 +50,6 @@ __all__ = [
     "ObstacleSequence",
     "TableProfile",
     "load_table_profile",
-    "support_time_lags",
-    "support_motion",
     "kmh_to_ms",
 ]
 
@@ -446,61 +445,3 @@ def load_table_profile(path, smoothing: float | None = None, end_condition: str 
         return TableProfile(dist, hgt, smoothing=smoothing, end_condition=end_condition)
     except TerrainError as exc:
         raise TerrainError(exc.message, file=str(path), key=exc.key) from None
-
-
-def _check_motion_args(x, start, speed):
-    x = np.atleast_1d(np.asarray(x, dtype=float))
-    if x.ndim != 1 or x.size == 0:
-        raise TerrainError(f"support positions x must be a non-empty 1-D array, got shape {x.shape}", key="x")
-    if not np.all(np.isfinite(x)):
-        raise TerrainError("support positions x must be finite", key="x")
-    if not (np.isfinite(speed) and speed > 0.0):
-        raise TerrainError(f"speed must be > 0 m/s, got {speed}", key="speed")
-    if not np.isfinite(start):
-        raise TerrainError(f"start must be finite, got {start}", key="start")
-    return x
-
-
-def support_time_lags(x, start: float, speed: float) -> np.ndarray:
-    """Time at which each support reaches ``s = 0``.
-
-    Parameters
-    ----------
-    x : array (n,)
-        Body x-positions of the supports (m); the largest is the front.
-    start : float
-        Distance of the front support before ``s = 0`` at ``t = 0`` (m).
-    speed : float
-        Vehicle speed (m/s), > 0.
-
-    Returns
-    -------
-    t_arrival : array (n,)
-        ``(start + x_front - x_i) / speed`` (s).
-    """
-    x = _check_motion_args(x, start, speed)
-    return (start + x.max() - x) / speed
-
-
-def support_motion(profile: Profile, t, x, start: float, speed: float):
-    """Vertical ground displacement, velocity and acceleration under each support.
-
-    Parameters
-    ----------
-    profile : Profile
-    t : array (nt,)
-        Times (s).
-    x, start, speed
-        As for :func:`support_time_lags`.
-
-    Returns
-    -------
-    z, zdot, zddot : arrays (nt, n)
-        ``h(s)``, ``v h'(s)``, ``v**2 h''(s)`` with ``s = v t - start - (x_front - x_i)``.
-    """
-    x = _check_motion_args(x, start, speed)
-    t = np.atleast_1d(np.asarray(t, dtype=float))
-    if t.ndim != 1:
-        raise TerrainError(f"t must be a 1-D array, got shape {t.shape}", key="t")
-    s = speed * t[:, None] - start - (x.max() - x)[None, :]
-    return profile.height(s), speed * profile.slope(s), speed**2 * profile.curvature(s)

@@ -23,38 +23,33 @@ import scipy.sparse as sp
 
 from .case import DOF_NAMES, Case
 from .errors import InputError
-from .results import TransientRunResult
-from .run import Prepared, prepare
+from .prepare import PreparedModel
+from .terrain import kmh_to_ms
 
 VEL_NAMES = ("vx", "vy", "vz", "vrx", "vry", "vrz")
 ACC_NAMES = ("ax", "ay", "az", "arx", "ary", "arz")
 
 
-@dataclass
+@dataclass(frozen=True)
 class Probe:
     name: str
     node: int
     note: str = ""
 
 
-@dataclass
+@dataclass(frozen=True)
 class TransientSetup:
-    probes: list[Probe]
+    """Probes and terrain-driven supports of a transient case (built from a prepared model)."""
+
+    probes: tuple[Probe, ...]
     profile_left: object
     profile_right: object
-    start: float
-    speed: float
+    start: float                      # distance of the front driven support before s = 0 at t = 0 (m)
+    speed: float                      # m/s
     driven_dofs: np.ndarray           # indices into reduction.supported (the uz of driven nodes)
     driven_x: np.ndarray
     driven_track: np.ndarray          # +1 left, -1 right
     arrival_s: np.ndarray             # arrival time of each driven support at s = 0
-    extra: dict = field(default_factory=dict)
-
-
-def prepare_transient(case: Case) -> Prepared:
-    prep = prepare(case)
-    prep.transient = build_transient_setup(prep)
-    return prep
 
 
 # ------------------------------------------------------------------------ terrain
@@ -136,7 +131,7 @@ def terrain_profiles(case: Case):
 
 
 # ------------------------------------------------------------------------ probes
-def resolve_probes(case: Case, prep: Prepared) -> list[Probe]:
+def resolve_probes(case: Case, prep: PreparedModel) -> list[Probe]:
     mesh, model = prep.mesh, prep.model
     probes = []
     seen = set()
@@ -151,9 +146,9 @@ def resolve_probes(case: Case, prep: Prepared) -> list[Probe]:
             raise case.error(key, "give exactly one of nodes = \"SET\", node = ID or at = [x, y, z]")
         note = ""
         if "nodes" in p:
-            from .model import _node_set
+            from .model import node_set
 
-            nodes = _node_set(case, mesh, p["nodes"], f"{key}.nodes")
+            nodes = node_set(case, mesh, p["nodes"], f"{key}.nodes")
             if len(nodes) > 1:
                 c = mesh.points[nodes].mean(axis=0)
                 node = int(nodes[np.argmin(np.linalg.norm(mesh.points[nodes] - c, axis=1))])
@@ -173,11 +168,12 @@ def resolve_probes(case: Case, prep: Prepared) -> list[Probe]:
     return probes
 
 
-def build_transient_setup(prep: Prepared) -> TransientSetup:
+def build_transient_setup(prep: PreparedModel) -> TransientSetup:
+    """Probes, terrain profiles, speed and the driven supports of the case's [motion] and [terrain]."""
     case, model, red = prep.case, prep.model, prep.reduction
     if "motion" not in case.data and any(s.driven for s in model.supports):
         raise case.error("motion", "driven supports need [motion] speed_kmh = ...")
-    speed = float(case.get("motion", {}).get("speed_kmh", 0.0)) / 3.6
+    speed = kmh_to_ms(float(case.get("motion", {}).get("speed_kmh", 0.0)))
     if "motion" in case.data and not speed > 0:
         raise case.error("motion.speed_kmh", f"must be positive, got {case.data['motion']['speed_kmh']}")
     start = float(case.get("terrain", {}).get("start", 1.5))
@@ -194,14 +190,26 @@ def build_transient_setup(prep: Prepared) -> TransientSetup:
     x = model.points[nodes, 0]
     y = model.points[nodes, 1]
     track = np.where(y >= 0, 1, -1)
-    arrival = (start + (x.max() - x)) / speed if len(x) and speed > 0 else np.zeros(len(x))
-    return TransientSetup(resolve_probes(case, prep), left, right, start, speed, driven, x, track, arrival)
+    arrival = arrival_times(x, start, speed) if len(x) and speed > 0 else np.zeros(len(x))
+    return TransientSetup(tuple(resolve_probes(case, prep)), left, right, start, speed, driven, x, track, arrival)
+
+
+def ground_distance(t, x, start: float, speed: float) -> np.ndarray:
+    """(nt, n) ground point under each support: ``s_i(t) = v t - start - (x_front - x_i)``."""
+    x = np.asarray(x, float)
+    x_front = x.max() if len(x) else 0.0
+    return speed * np.asarray(t, float)[:, None] - start - (x_front - x)[None, :]
+
+
+def arrival_times(x, start: float, speed: float) -> np.ndarray:
+    """(n,) time at which each support reaches ``s = 0``: ``(start + x_front - x_i) / v``."""
+    x = np.asarray(x, float)
+    return (start + (x.max() - x)) / speed
 
 
 def prescribed_motion(setup: TransientSetup, n_supported: int):
     """Callable t (nt,) -> (u_p, v_p, a_p), each (nt, n_supported): terrain uz at driven DOFs, zero elsewhere."""
     x, track = setup.driven_x, setup.driven_track
-    x_front = x.max() if len(x) else 0.0
     v, start = setup.speed, setup.start
 
     def motion(t):
@@ -209,7 +217,7 @@ def prescribed_motion(setup: TransientSetup, n_supported: int):
         out = [np.zeros((len(t), n_supported)) for _ in range(3)]
         if len(x) == 0:
             return tuple(out)
-        s = v * t[:, None] - start - (x_front - x)[None, :]
+        s = ground_distance(t, x, start, v)
         for sign, prof in ((1, setup.profile_left), (-1, setup.profile_right)):
             cols = np.flatnonzero(track == sign)
             if len(cols) == 0:
@@ -301,13 +309,22 @@ def highest_frequency(K_ff, M_ff) -> float:
     return float(np.sqrt(max(lam, 0.0)) * 1.01)  # 1 % margin over the Lanczos estimate
 
 
-def run_transient(prep: Prepared, progress=None) -> TransientRunResult:
+def run_transient(prep: PreparedModel, setup: TransientSetup | None = None, progress=None):
+    """Transient analysis of a prepared model -> :class:`hullvib.results.TransientResult`.
+
+    ``setup`` defaults to :func:`build_transient_setup` of ``prep``; ``progress(step, nsteps)``
+    is called while integrating.
+    """
     from .analyses.modal_superposition import modal_superposition
     from .analyses.newmark import newmark_direct
     from .analyses.static import solve_static
+    from .prepare import case_info, model_geometry
+    from .results import TransientResult, frozen_mapping
 
     case, model, red = prep.case, prep.model, prep.reduction
-    setup: TransientSetup = prep.transient
+    if setup is None:
+        setup = build_transient_setup(prep)
+    timings = dict(prep.timings)
     opt = newmark_options(case)
     an = case.data["analysis"]
     method = an.get("method", "direct")
@@ -316,10 +333,10 @@ def run_transient(prep: Prepared, progress=None) -> TransientRunResult:
     if not setup.probes:
         raise case.error("probes", "a transient analysis needs at least one [[probes]] entry")
     t0 = time.perf_counter()
-    K_ff = red.project(prep.K, "f", "f")
-    M_ff = red.project(prep.M, "f", "f")
-    K_fp = red.project(prep.K, "f", "p")
-    M_fp = red.project(prep.M, "f", "p")
+    K_ff = red.ff(prep.K)
+    M_ff = red.ff(prep.M)
+    K_fp = red.fp(prep.K)
+    M_fp = red.fp(prep.M)
     C_ff, zeta, damp_info = damping_matrix(case, K_ff, M_ff)
     C_fp = None
     if damp_info.get("type") == "rayleigh":
@@ -329,14 +346,13 @@ def run_transient(prep: Prepared, progress=None) -> TransientRunResult:
 
     C_lin = assemble_damping(model)
     if C_lin is not None:
-        C_ff = red.project(C_lin, "f", "f") + (C_ff if C_ff is not None else 0)
-        Cd_fp = red.project(C_lin, "f", "p")
+        C_ff = red.ff(C_lin) + (C_ff if C_ff is not None else 0)
+        Cd_fp = red.fp(C_lin)
         C_fp = Cd_fp if C_fp is None else C_fp + Cd_fp
     system = nonlinear_system(model, red)
     if system is not None and method == "modal":
         raise case.error("analysis.method", "the model has nonlinear springs/dampers: use method = \"direct\"")
-    f_full = prep.total_load()
-    f_f = red.project_vector(f_full, "f")
+    f_f = red.free_part(prep.load())
     has_load = bool(np.any(f_f))
     motion = prescribed_motion(setup, len(red.supported))
     dofs = np.array([6 * p.node + j for p in setup.probes for j in range(6)])
@@ -352,17 +368,17 @@ def run_transient(prep: Prepared, progress=None) -> TransientRunResult:
                                     K_fp=K_fp if len(red.supported) else None, solver=an.get("solver", "auto"))
         else:
             u0 = solve_static(K_ff, f_f - K_fp @ up0, solver=an.get("solver", "auto"), dof_name=prep.free_dof_name)
-    prep.timings["transient_setup"] = time.perf_counter() - t0
+    timings["transient_setup"] = time.perf_counter() - t0
     t1 = time.perf_counter()
     common = dict(force=f_f if has_load else None, prescribed=motion if len(red.supported) else None,
                   K_fp=K_fp if len(red.supported) else None, M_fp=M_fp if len(red.supported) else None,
                   C_fp=C_fp, output_matrix=B, output_matrix_p=Bp, u0=u0, progress=progress)
     if method == "modal":
-        from .run import solve_modes
+        from .analyses.modal import solve_modes
 
         nmodes = int(an.get("modes", 25))
         omega2, phi, _ = solve_modes(K_ff, M_ff, nmodes, "arpack", an.get("solver", "auto"), an.get("shift"), None)
-        prep.timings["eigen"] = time.perf_counter() - t1
+        timings["eigen"] = time.perf_counter() - t1
         res = modal_superposition(omega2, phi, opt, M=M_ff, modal_damping=zeta, **common)
     elif system is not None:
         from .analyses.nonlinear_newmark import newmark_nonlinear
@@ -374,7 +390,7 @@ def run_transient(prep: Prepared, progress=None) -> TransientRunResult:
     else:
         omega_max = None if opt.unconditionally_stable else highest_frequency(K_ff, M_ff)
         res = newmark_direct(K_ff, M_ff, C_ff, opt, solver=an.get("solver", "auto"), omega_max=omega_max, **common)
-    prep.timings["integration"] = time.perf_counter() - t1
+    timings["integration"] = time.perf_counter() - t1
     columns = {}
     for k, p in enumerate(setup.probes):
         for j in range(6):
@@ -400,4 +416,6 @@ def run_transient(prep: Prepared, progress=None) -> TransientRunResult:
                    for p in setup.probes},
         "solver_info": {k: v for k, v in res.info.items() if isinstance(v, (int, float, str, bool))},
     }
-    return TransientRunResult(time=res.time, columns=columns, field_times=field_times, fields=fields, summary=summary)
+    return TransientResult(time=res.time, columns=frozen_mapping(columns), field_times=field_times, fields=fields,
+                           summary=frozen_mapping(summary), case=case_info(prep), geometry=model_geometry(model),
+                           timings=frozen_mapping(timings))

@@ -1,8 +1,11 @@
-"""PNG plots of transient histories and their amplitude spectra (matplotlib, Agg backend)."""
+"""Figures of transient histories and their amplitude spectra.
+
+Every function returns a :class:`matplotlib.figure.Figure` built without pyplot (no global
+state, no backend switch), so the figures show in a notebook and save from scripts alike;
+:func:`save_figure` writes one as PNG atomically.
+"""
 
 from __future__ import annotations
-
-import os
 
 import numpy as np
 
@@ -10,27 +13,25 @@ from hullvib.io_utils import atomic_path
 
 from .spectra import amplitude_spectrum
 
-G = 9.80665
+
+def new_figure(figsize) -> "Figure":
+    """A matplotlib Figure not registered with pyplot."""
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=figsize)
 
 
-def _figure():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig, path: str) -> None:
+def save_figure(fig, path: str, dpi: int = 110) -> str:
+    """Write ``fig`` as PNG to ``path`` atomically; returns ``path``."""
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
+        fig.savefig(tmp, dpi=dpi, format="png")
+    return path
 
 
-def _line_figure(path: str, series, xlabel: str, ylabel: str, title: str, xlim=None) -> str:
-    """One PNG of labelled (x, y) curves, written atomically."""
-    plt = _figure()
-    fig, ax = plt.subplots(figsize=(8, 4.2))
+def line_figure(series, xlabel: str, ylabel: str, title: str, xlim=None):
+    """A Figure of labelled curves ``series`` = [(label, x, y), ...]."""
+    fig = new_figure((8, 4.2))
+    ax = fig.subplots()
     for label, x, y in series:
         ax.plot(x, y, lw=0.9, label=label)
     if xlim is not None:
@@ -41,13 +42,15 @@ def _line_figure(path: str, series, xlabel: str, ylabel: str, title: str, xlim=N
     ax.grid(alpha=0.3)
     ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
-    _save(fig, path)
-    plt.close(fig)
-    return path
+    return fig
 
 
-def plot_probe(folder: str, title: str, probe: str, time: np.ndarray, columns: dict, quantity: str) -> list[str]:
-    """History and amplitude spectrum of one probe's translations (quantity 'displacement' or 'acceleration')."""
+def probe_figures(title: str, probe: str, time: np.ndarray, columns, quantity: str):
+    """(history, amplitude spectrum) Figures of one probe's translations.
+
+    ``quantity`` is ``"displacement"`` (ux, uy, uz in mm) or ``"acceleration"`` (ax, ay, az
+    in m/s^2); ``columns`` maps ``"<probe>.<component>"`` to histories over ``time``.
+    """
     names = ("ux", "uy", "uz") if quantity == "displacement" else ("ax", "ay", "az")
     unit = "mm" if quantity == "displacement" else "m/s$^2$"
     scale = 1e3 if quantity == "displacement" else 1.0
@@ -57,10 +60,8 @@ def plot_probe(folder: str, title: str, probe: str, time: np.ndarray, columns: d
     for n in names:
         f, amp = amplitude_spectrum(np.asarray(columns[f"{probe}.{n}"]), dt)
         spectra.append((n, f, scale * amp))
-    return [
-        _line_figure(os.path.join(folder, f"{probe}_{quantity}.png"), history, "time (s)",
-                     f"{quantity} ({unit})", f"{title}\n{probe}: {quantity}"),
-        _line_figure(os.path.join(folder, f"{probe}_{quantity}_spectrum.png"), spectra, "frequency (Hz)",
-                     f"amplitude ({unit})", f"{title}\n{probe}: {quantity} amplitude spectrum (Hann window)",
-                     xlim=(0, min(60.0, 0.5 / dt))),
-    ]
+    return (
+        line_figure(history, "time (s)", f"{quantity} ({unit})", f"{title}\n{probe}: {quantity}"),
+        line_figure(spectra, "frequency (Hz)", f"amplitude ({unit})",
+                    f"{title}\n{probe}: {quantity} amplitude spectrum (Hann window)", xlim=(0, min(60.0, 0.5 / dt))),
+    )

@@ -54,7 +54,7 @@ def _mode_table(folder: str) -> dict[int, dict]:
     return rows
 
 
-def _views(view, n: int, key: str = "view") -> list[str]:
+def panel_views(view, n: int, key: str = "view") -> list[str]:
     """One view name per panel from a name or a sequence of names (cycled)."""
     names = [view] if isinstance(view, str) else list(view)
     if not names:
@@ -115,7 +115,7 @@ def render_modes(folder: str, modes: list[int], out: str, scale: float = 0.08,
     if missing:
         raise InputError(f"mode(s) {missing} are not in the result (it has {len(freqs)} modes)", key="--modes")
     n = len(available)
-    views = _views(view, n, key="--view")
+    views = panel_views(view, n, key="--view")
     cols = min(max(1, int(columns)), n)
     rows = math.ceil(n / cols)
     size = float(np.ptp(grid.points, axis=0).max()) or 1.0
@@ -157,22 +157,14 @@ def _category(kind: str, name: str, suspension_sets) -> str:
     return "stiffeners"
 
 
-def _blocks_from_case(path: str):
-    """(points, [(set name, kind, conn)], reference points) of the model of a case file."""
-    from hullvib.case import load_case
-    from hullvib.mesh import read_mesh
-    from hullvib.model import build_model
+DRAWN_KINDS = ("beam", "spring", "quad", "tria", "damper", "nl_spring", "nl_damper")
 
-    case = load_case(path)
-    mesh = read_mesh(case.resolve("mesh.file", case.data["mesh"]["file"]))
-    model = build_model(case, mesh)
-    blocks = []
-    for kind, g in model.groups.items():
-        if kind not in ("beam", "spring", "quad", "tria", "damper", "nl_spring", "nl_damper") or g.conn.shape[1] < 2:
-            continue
-        for sid in np.unique(g.set_id):
-            blocks.append((model.element_sets[int(sid)], kind, g.conn[g.set_id == sid]))
-    return model.points, blocks, model.points[model.n_mesh_nodes:]
+
+def _blocks_from_geometry(geometry):
+    """(points, [(set name, kind, conn)], reference points) of a :class:`hullvib.results.ModelGeometry`."""
+    blocks = [(name, kind, conn) for name, kind, conn in geometry.blocks()
+              if kind in DRAWN_KINDS and conn.shape[1] >= 2]
+    return geometry.points, blocks, geometry.reference_points
 
 
 def _blocks_from_mesh(path: str):
@@ -199,22 +191,26 @@ def _blocks_from_mesh(path: str):
     return mesh.points, blocks, np.zeros((0, 3))
 
 
-def _model_source(source: str) -> str:
-    """The case or mesh file behind ``source`` (a case, a mesh, a result folder or a result VTU)."""
+def _model_source(source):
+    """(points, blocks, reference points) of ``source``: a ModelGeometry, a result folder or VTU, or a mesh file."""
+    from .tables import read_geometry
+
+    if not isinstance(source, (str, os.PathLike)):
+        return _blocks_from_geometry(source)
+    source = os.fspath(source)
     if os.path.isdir(source) or source.lower().endswith(".vtu"):
         folder = source if os.path.isdir(source) else os.path.dirname(source)
-        summary = os.path.join(folder, "summary.json")
-        if not os.path.isfile(summary):
-            raise InputError("no summary.json next to the result: cannot find the case that names the element sets",
+        path = os.path.join(folder, "geometry.npz")
+        if not os.path.isfile(path):
+            raise InputError("no geometry.npz next to the result: cannot tell the element sets (run the case again)",
                              file=source)
-        with open(summary) as fh:
-            case = json.load(fh).get("case", "")
-        if not os.path.isfile(case):
-            raise InputError(f"the result's case file {case!r} is not found", file=summary)
-        return case
+        return _blocks_from_geometry(read_geometry(path))
     if not os.path.isfile(source):
         raise InputError("file not found", file=source)
-    return source
+    if source.lower().endswith(".toml"):
+        raise InputError("a case file: draw its model with hullvib.api.render_mesh (it builds the model first)",
+                         file=source)
+    return _blocks_from_mesh(source)
 
 
 _PALETTES = {
@@ -230,17 +226,18 @@ def _palette(category: str, k: int) -> str:
     return colors[k % len(colors)]
 
 
-def render_mesh(vtu_or_case: str, out: str, view="iso", shell_opacity=1.0, hide=(),
+def render_mesh(source, out: str, view="iso", shell_opacity=1.0, hide=(),
                 panel_size=(1000, 760), line_width: float = 4.0, show_references: bool = True,
                 suspension_sets=SUSPENSION_SETS, title: str | None = None, zoom: float = 1.0) -> str:
     """Draw a model's mesh coloured by element set into one PNG, with a legend.
 
     Parameters
     ----------
-    vtu_or_case : str
-        A case file (``.toml``: the element sets the case assigns), a mesh file (``.msh``,
-        ``.inp``: its named cell sets) or a result folder / result VTU (its ``summary.json``
-        names the case).
+    source : ModelGeometry or str
+        A :class:`hullvib.results.ModelGeometry` (the element sets a case assigns; e.g.
+        ``result.geometry``), a result folder / result VTU (its ``geometry.npz``) or a mesh
+        file (``.msh``, ``.inp``: its named cell sets). For a case file use
+        :func:`hullvib.api.render_mesh`.
     out : str
         PNG path (written atomically).
     view : str or sequence of str
@@ -252,7 +249,7 @@ def render_mesh(vtu_or_case: str, out: str, view="iso", shell_opacity=1.0, hide=
     panel_size : (int, int)
         Pixels of each rendered panel.
     show_references : bool
-        Draw the reference nodes of lumped masses (case input only) as black points.
+        Draw the reference nodes of lumped masses (geometry and result input) as black points.
     suspension_sets : sequence of str
         Beam sets coloured as suspension; all springs are, other beams are stiffeners.
     zoom : float or sequence of float
@@ -262,14 +259,10 @@ def render_mesh(vtu_or_case: str, out: str, view="iso", shell_opacity=1.0, hide=
     springs are drawn as lines ``line_width`` pixels wide. The panels are rendered by
     pyvista and put together, with the legend, by matplotlib.
     """
-    src = _model_source(vtu_or_case)
-    if src.lower().endswith(".toml"):
-        points, blocks, refs = _blocks_from_case(src)
-    else:
-        points, blocks, refs = _blocks_from_mesh(src)
+    points, blocks, refs = _model_source(source)
     if not blocks:
-        raise InputError("the model has no elements to draw", file=src)
-    views = _views(view, 1 if isinstance(view, str) else len(view))
+        raise InputError("the model has no elements to draw", file=source if isinstance(source, str) else None)
+    views = panel_views(view, 1 if isinstance(view, str) else len(view))
     n = len(views)
 
     def per_panel(value, what):
@@ -325,15 +318,13 @@ def render_mesh(vtu_or_case: str, out: str, view="iso", shell_opacity=1.0, hide=
         images.append(plotter.screenshot(return_img=True))
         plotter.close()
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
     from matplotlib.patches import Patch
 
     w_in = panel_size[0] / 100.0
     h_in = panel_size[1] / 100.0
-    fig, axes = plt.subplots(1, n, figsize=(w_in * n, h_in + 1.3), squeeze=False)
+    fig = Figure(figsize=(w_in * n, h_in + 1.3))
+    axes = fig.subplots(1, n, squeeze=False)
     for p, ax in enumerate(axes[0]):
         ax.imshow(images[p])
         ax.set_axis_off()
@@ -353,5 +344,4 @@ def render_mesh(vtu_or_case: str, out: str, view="iso", shell_opacity=1.0, hide=
     fig.tight_layout(rect=(0, 0.035 * rows + 0.01, 1, 0.97 if title else 1))
     with atomic_path(out) as tmp:
         fig.savefig(tmp, dpi=100, format="png")
-    plt.close(fig)
     return out

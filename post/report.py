@@ -1,26 +1,37 @@
-"""Result folders: which files each analysis writes, and the text the CLI prints."""
+"""Result folders: which files each analysis writes, and the text the CLI prints.
+
+The writers take result objects (:mod:`hullvib.results`) only: everything they write comes
+from the result (its arrays, its :class:`~hullvib.results.CaseInfo` and its
+:class:`~hullvib.results.ModelGeometry`), never from the case file or the model.
+"""
 
 from __future__ import annotations
 
 import json
 import os
-import time
+from dataclasses import dataclass
+from typing import Mapping
 
 import numpy as np
 
 from hullvib.errors import InputError
+from hullvib.results import ModalResult, StaticResult, TransientResult
 
-from .tables import write_csv, write_json
+from .tables import write_csv, write_geometry, write_json
 from .vtk import write_modes_vtu, write_mode_animations, write_static_vtu
 
+GEOMETRY_FILE = "geometry.npz"
 
-def _base_summary(prep, info: dict, t_start: float) -> dict:
-    timings = dict(prep.timings)
-    timings["total"] = time.perf_counter() - t_start
+
+def _base_summary(result, total_time_s: float | None) -> dict:
+    info = result.case.model
+    timings = dict(result.timings)
+    if total_time_s is not None:
+        timings["total"] = total_time_s
     return {
-        "case": prep.case.path,
-        "title": prep.case.title,
-        "analysis": prep.case.data["analysis"]["type"],
+        "case": result.case.path,
+        "title": result.case.title,
+        "analysis": result.case.analysis,
         "nodes": info["nodes"],
         "dofs": info["dofs"],
         "free_dofs": info["free_dofs"],
@@ -32,40 +43,69 @@ def _base_summary(prep, info: dict, t_start: float) -> dict:
     }
 
 
-def _vtk_enabled(prep) -> bool:
-    return bool(prep.case.data.get("output", {}).get("vtk", True))
+def _vtk_enabled(result) -> bool:
+    return bool(result.case.output.get("vtk", True))
 
 
-def write_static_outputs(folder: str, prep, result, info: dict, t_start: float) -> None:
-    if _vtk_enabled(prep):
-        write_static_vtu(os.path.join(folder, "static.vtu"), prep.model, result)
-    model = prep.model
-    sup = prep.reduction.supported
-    nodes = np.unique(sup // 6)
+def _plots_enabled(result) -> bool:
+    return bool(result.case.output.get("plots", True))
+
+
+def write_results(result, folder: str, total_time_s: float | None = None) -> None:
+    """Write a static, modal or transient result into ``folder`` (the files ``hullvib run`` writes).
+
+    ``total_time_s`` (the run's wall time) is added to ``summary.json``'s timings when given.
+    """
+    if isinstance(result, StaticResult):
+        write_static_outputs(folder, result, total_time_s)
+    elif isinstance(result, ModalResult):
+        write_modal_outputs(folder, result, total_time_s)
+    elif isinstance(result, TransientResult):
+        write_transient_outputs(folder, result, total_time_s)
+    else:
+        raise TypeError(f"not a result object: {type(result).__name__}")
+
+
+def write_static_outputs(folder: str, result: StaticResult, total_time_s: float | None = None) -> None:
+    geo = result.geometry
+    if _vtk_enabled(result):
+        write_static_vtu(os.path.join(folder, "static.vtu"), geo, result)
+    write_geometry(os.path.join(folder, GEOMETRY_FILE), geo)
+    nodes = result.supported_nodes
     R = result.reaction
     write_csv(os.path.join(folder, "reactions.csv"), {
-        "node": [model.node_name(n) for n in nodes],
-        "x_m": model.points[nodes, 0], "y_m": model.points[nodes, 1], "z_m": model.points[nodes, 2],
+        "node": [geo.node_name(n) for n in nodes],
+        "x_m": geo.points[nodes, 0], "y_m": geo.points[nodes, 1], "z_m": geo.points[nodes, 2],
         "fx_N": R[nodes, 0], "fy_N": R[nodes, 1], "fz_N": R[nodes, 2],
         "mx_Nm": R[nodes, 3], "my_Nm": R[nodes, 4], "mz_Nm": R[nodes, 5]})
-    s = _base_summary(prep, info, t_start)
+    s = _base_summary(result, total_time_s)
     s.update(result.summary)
     write_json(os.path.join(folder, "summary.json"), s)
 
 
-def write_modal_outputs(folder: str, prep, result, info: dict, t_start: float) -> None:
-    out = prep.case.data.get("output", {})
+def write_modal_outputs(folder: str, result: ModalResult, total_time_s: float | None = None) -> None:
+    out = result.case.output
     cols = {"mode": np.arange(1, len(result.frequencies_hz) + 1), "frequency_hz": result.frequencies_hz,
             "omega_rad_s": np.sqrt(np.clip(result.omega2, 0, None))}
     cols.update(result.table)
     write_csv(os.path.join(folder, "modes.csv"), cols)
-    if _vtk_enabled(prep):
-        write_modes_vtu(os.path.join(folder, "modes.vtu"), prep.model, result)
-        write_mode_animations(folder, prep.model, result, fraction=float(out.get("mode_scale", 0.05)),
+    write_geometry(os.path.join(folder, GEOMETRY_FILE), result.geometry)
+    if _vtk_enabled(result):
+        write_modes_vtu(os.path.join(folder, "modes.vtu"), result.geometry, result)
+        write_mode_animations(folder, result.geometry, result, fraction=float(out.get("mode_scale", 0.05)),
                               frames=int(out.get("frames_per_cycle", 12)))
-    s = _base_summary(prep, info, t_start)
+    s = _base_summary(result, total_time_s)
     s.update(result.summary)
     write_json(os.path.join(folder, "summary.json"), s)
+
+
+def format_static_lines(result: StaticResult) -> list[str]:
+    """Peak displacement (and stress) lines ``hullvib run`` prints for a static result."""
+    s = result.summary
+    lines = [f"peak displacement {s['peak_displacement_m']:.6g} m at {s['peak_displacement_node']}"]
+    if "max_von_mises_Pa" in s:
+        lines.append(f"max von Mises stress {s['max_von_mises_Pa'] / 1e6:.6g} MPa")
+    return lines
 
 
 def format_mode_table(result) -> str:
@@ -185,55 +225,90 @@ def probe_statistics(time_s: np.ndarray, columns: dict[str, np.ndarray]) -> dict
     return stats
 
 
-def write_transient_outputs(folder: str, prep, result, info: dict, t_start: float) -> None:
-    from .plots import plot_probe
+@dataclass(frozen=True)
+class TransientStatistics:
+    """Per-probe statistics (:func:`probe_statistics`) and, with a ``[ride]`` table, ride metrics
+    (:func:`hullvib.post.ride.ride_summary`) of a transient result."""
+
+    probes: Mapping[str, Mapping[str, Mapping[str, float]]]   # probe -> component -> peak, rms, ...
+    ride: Mapping | None = None
+
+
+def transient_statistics(result: TransientResult) -> TransientStatistics:
+    """Probe statistics and ride metrics of a transient result."""
+    ride = None
+    if result.case.ride:
+        from .ride import ride_summary
+
+        ride = ride_summary(result.time, result.columns, dict(result.case.ride))
+    return TransientStatistics(probes=probe_statistics(result.time, result.columns), ride=ride)
+
+
+def format_probe_lines(stats: TransientStatistics) -> list[str]:
+    """One line per probe: peak uz, peak az and when (what ``hullvib run`` prints)."""
+    lines = []
+    for probe, comps in stats.probes.items():
+        az = comps.get("az", {})
+        uz = comps.get("uz", {})
+        lines.append(f"{probe}: peak uz {1e3 * uz.get('peak', 0):.3g} mm, peak az {az.get('peak', 0):.4g} m/s^2 "
+                     f"({az.get('peak_g', 0):.3g} g) at {az.get('time_of_peak_s', 0):.3f} s")
+    return lines
+
+
+def plot_title(result: TransientResult) -> str:
+    """The case title, with the speed appended when the title does not already give it."""
+    speed = result.summary.get("speed_kmh")
+    title = result.case.title
+    if speed and f"{speed:g} km/h" not in title:
+        title += f", {speed:g} km/h"
+    return title
+
+
+def write_transient_outputs(folder: str, result: TransientResult, total_time_s: float | None = None,
+                            stats: TransientStatistics | None = None) -> None:
+    """history.csv, probe and ride plots, VTK fields and summary.json of a transient result."""
+    from .plots import save_figure, probe_figures
     from .tables import write_matrix_csv
     from .vtk import write_pvd, write_vtu
 
     header = ["time_s"] + list(result.columns)
     data = np.column_stack([result.time] + [result.columns[c] for c in result.columns])
     write_matrix_csv(os.path.join(folder, "history.csv"), header, data)
-    stats = probe_statistics(result.time, result.columns)
+    write_geometry(os.path.join(folder, GEOMETRY_FILE), result.geometry)
+    stats = stats or transient_statistics(result)
     plots = []
-    if prep.case.data.get("output", {}).get("plots", True):
-        speed = result.summary.get("speed_kmh")
-        title = prep.case.title
-        if speed and f"{speed:g} km/h" not in title:
-            title += f", {speed:g} km/h"
+    if _plots_enabled(result):
+        title = plot_title(result)
         for probe in result.summary["probes"]:
             for q in ("displacement", "acceleration"):
-                plots += [os.path.basename(p) for p in plot_probe(folder, title, probe, result.time, result.columns, q)]
-    if result.fields is not None and _vtk_enabled(prep):
+                history, spectrum = probe_figures(title, probe, result.time, result.columns, q)
+                for fig, name in ((history, f"{probe}_{q}.png"), (spectrum, f"{probe}_{q}_spectrum.png")):
+                    save_figure(fig, os.path.join(folder, name))
+                    plots.append(name)
+    if result.fields is not None and _vtk_enabled(result):
         sub = os.path.join(folder, "transient_fields")
         os.makedirs(sub, exist_ok=True)
         entries = []
         for k, (t, U) in enumerate(zip(result.field_times, result.fields)):
             name = f"step_{k:05d}.vtu"
-            write_vtu(os.path.join(sub, name), prep.model, {"displacement": U[:, :3], "rotation": U[:, 3:]},
+            write_vtu(os.path.join(sub, name), result.geometry, {"displacement": U[:, :3], "rotation": U[:, 3:]},
                       field_data={"time_s": np.array([t])})
             entries.append((float(t), f"transient_fields/{name}"))
         write_pvd(os.path.join(folder, "transient.pvd"), entries)
-    ride_cfg = prep.case.data.get("ride")
-    ride = None
-    if ride_cfg:
-        from .ride import plot_ride, ride_summary
+    if stats.ride is not None and _plots_enabled(result):
+        from .ride import ride_figures
 
-        ride = ride_summary(result.time, result.columns, ride_cfg)
-        if prep.case.data.get("output", {}).get("plots", True):
-            plots += [os.path.basename(p) for p in plot_ride(folder, prep.case.title, result.time, result.columns, ride_cfg)]
-    s = _base_summary(prep, info, t_start)
-    s.update({k: v for k, v in result.summary.items() if k != "report_lines"})
-    if ride is not None:
-        s["ride"] = ride
-    s["probe_statistics"] = stats
-    for probe, comps in stats.items():  # also under each probe, next to its node: probes.<name>.<component>
+        for fig, name in zip(ride_figures(result.case.title, result.time, result.columns, dict(result.case.ride)),
+                             ("ride_accelerations.png", "ride_spectra.png")):
+            save_figure(fig, os.path.join(folder, name))
+            plots.append(name)
+    s = _base_summary(result, total_time_s)
+    s.update(result.summary)
+    s["probes"] = {p: dict(v) for p, v in s["probes"].items()}
+    if stats.ride is not None:
+        s["ride"] = stats.ride
+    s["probe_statistics"] = stats.probes
+    for probe, comps in stats.probes.items():  # also under each probe, next to its node: probes.<name>.<component>
         s["probes"][probe].update(comps)
     s["plots"] = plots
     write_json(os.path.join(folder, "summary.json"), s)
-    lines = []
-    for probe, comps in stats.items():
-        az = comps.get("az", {})
-        uz = comps.get("uz", {})
-        lines.append(f"{probe}: peak uz {1e3 * uz.get('peak', 0):.3g} mm, peak az {az.get('peak', 0):.4g} m/s^2 "
-                     f"({az.get('peak_g', 0):.3g} g) at {az.get('time_of_peak_s', 0):.3f} s")
-    result.summary["report_lines"] = lines

@@ -18,8 +18,6 @@ seat surface (rx 0.63 m/rad, ry 0.40 m/rad), giving an equivalent m/s^2 value.
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 
 from hullvib.errors import InputError
@@ -27,7 +25,7 @@ from hullvib.errors import InputError
 from .iso2631 import ride_metrics
 from .spectra import amplitude_spectrum, dominant_frequency
 
-__all__ = ["ride_signals", "ride_summary", "plot_ride"]
+__all__ = ["ride_signals", "ride_summary", "ride_figures"]
 
 ROTATION_FACTORS = {"roll": 0.63, "pitch": 0.40}  # ISO 2631-1:1997 Table 1 (seat surface), m/rad
 
@@ -98,30 +96,26 @@ def ride_summary(time, columns: dict, ride_cfg: dict) -> dict:
     return out
 
 
-def plot_ride(folder: str, title: str, time, columns: dict, ride_cfg: dict) -> list[str]:
-    """Two PNGs: the ride accelerations against time and their amplitude spectra (0-20 Hz)."""
-    from .plots import _figure, _save
+def ride_figures(title: str, time, columns, ride_cfg: dict):
+    """(accelerations against time, amplitude spectra 0-20 Hz) Figures of the ride signals."""
+    from .plots import new_figure
 
-    plt = _figure()
     spec = ride_signals(columns, ride_cfg)
     t = np.asarray(time, dtype=float)
     dt = float(t[1] - t[0])
     n = len(spec)
-    paths = []
-    fig, axes = plt.subplots(n, 1, figsize=(8, 2.0 * n + 0.8), sharex=True, squeeze=False)
+    fig_t = new_figure((8, 2.0 * n + 0.8))
+    axes = fig_t.subplots(n, 1, sharex=True, squeeze=False)
     for ax, (name, s) in zip(axes[:, 0], spec.items()):
         a = np.asarray(columns[s["column"]], float)
         ax.plot(t, a, lw=0.7)
         ax.set_ylabel(f"{name}\n({s['unit'].replace('^2', '$^2$')})")
         ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("time (s)")
-    fig.suptitle(f"{title}: ride accelerations")
-    fig.tight_layout()
-    p = os.path.join(folder, "ride_accelerations.png")
-    _save(fig, p)
-    plt.close(fig)
-    paths.append(p)
-    fig, axes = plt.subplots(n, 1, figsize=(8, 2.0 * n + 0.8), sharex=True, squeeze=False)
+    fig_t.suptitle(f"{title}: ride accelerations")
+    fig_t.tight_layout()
+    fig_f = new_figure((8, 2.0 * n + 0.8))
+    axes = fig_f.subplots(n, 1, sharex=True, squeeze=False)
     for ax, (name, s) in zip(axes[:, 0], spec.items()):
         f, A = amplitude_spectrum(np.asarray(columns[s["column"]], float), dt)
         keep = f <= 20.0
@@ -129,10 +123,6 @@ def plot_ride(folder: str, title: str, time, columns: dict, ride_cfg: dict) -> l
         ax.set_ylabel(f"{name}\n({s['unit'].replace('^2', '$^2$')})")
         ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("frequency (Hz)")
-    fig.suptitle(f"{title}: amplitude spectra")
-    fig.tight_layout()
-    p = os.path.join(folder, "ride_spectra.png")
-    _save(fig, p)
-    plt.close(fig)
-    paths.append(p)
-    return paths
+    fig_f.suptitle(f"{title}: amplitude spectra")
+    fig_f.tight_layout()
+    return fig_t, fig_f

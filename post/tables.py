@@ -1,4 +1,4 @@
-"""CSV and JSON result files, written atomically."""
+"""CSV, JSON and model-geometry result files, written atomically."""
 
 from __future__ import annotations
 
@@ -6,14 +6,15 @@ import csv
 import io
 import json
 import math
+from typing import Mapping
 
 import numpy as np
 
-from hullvib.io_utils import atomic_write_text
+from hullvib.io_utils import atomic_path, atomic_write_text
 
 
 def _clean(obj):
-    if isinstance(obj, dict):
+    if isinstance(obj, Mapping):
         return {str(k): _clean(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [_clean(v) for v in obj]
@@ -58,3 +59,30 @@ def _fmt(v):
     if isinstance(v, (float, np.floating)):
         return f"{float(v):.10g}"
     return v
+
+
+def write_geometry(path: str, geometry) -> None:
+    """A :class:`hullvib.results.ModelGeometry` as ``.npz``: points, per-kind connectivity and set ids, set names."""
+    arrays = {"points": np.asarray(geometry.points, float), "n_mesh_nodes": np.array(geometry.n_mesh_nodes),
+              "element_sets": np.array(list(geometry.element_sets), dtype=str),
+              "kinds": np.array(list(geometry.groups), dtype=str)}
+    for kind, g in geometry.groups.items():
+        arrays[f"conn_{kind}"] = np.asarray(g.conn, np.int64)
+        arrays[f"set_id_{kind}"] = np.asarray(g.set_id, np.int64)
+    labels = dict(geometry.node_labels)
+    arrays["label_nodes"] = np.array(list(labels), dtype=np.int64)
+    arrays["label_names"] = np.array(list(labels.values()), dtype=str)
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
+
+
+def read_geometry(path: str):
+    """The :class:`hullvib.results.ModelGeometry` written by :func:`write_geometry`."""
+    from hullvib.results import CellGroup, ModelGeometry, frozen_mapping
+
+    with np.load(path) as z:
+        groups = {str(k): CellGroup(conn=z[f"conn_{k}"], set_id=z[f"set_id_{k}"]) for k in z["kinds"]}
+        labels = {int(n): str(t) for n, t in zip(z["label_nodes"], z["label_names"])}
+        return ModelGeometry(points=z["points"], n_mesh_nodes=int(z["n_mesh_nodes"]), groups=frozen_mapping(groups),
+                             element_sets=tuple(str(n) for n in z["element_sets"]), node_labels=frozen_mapping(labels))

@@ -1,7 +1,7 @@
 """Whole-model checks against closed forms (issue #2's measurements).
 
 Every model is written as a mesh + case file in ``tmp_path`` and solved through the public
-pipeline ``hullvib.case.load_case -> hullvib.run.prepare -> run_modal / run_static`` (or the CLI where
+pipeline ``hullvib.case.load_case -> hullvib.prepare.prepare -> run_modal / run_static`` (or the CLI where
 the brief asks for the CLI's numbers).
 """
 
@@ -14,8 +14,10 @@ import pytest
 
 from conftest import STEEL, line_mesh, run_cli, write_case, write_mesh
 from hullvib.case import load_case
-from hullvib.massprops import rigid_body_modes
-from hullvib.run import model_summary, prepare, run_modal, run_static
+from hullvib.analyses.modal import run_modal
+from hullvib.analyses.modal_quantities import rigid_body_vectors
+from hullvib.analyses.static import run_static
+from hullvib.prepare import model_summary, prepare
 
 E_STEEL, RHO_STEEL = 210e9, 7850.0
 
@@ -378,10 +380,10 @@ type = "modal"
     # the same through the reduced model: rigid motion of the ring drives the reference node rigidly
     # (T_f R_f = R), so the reduced mass matrix carries exactly the mass's rigid-body mass matrix
     red = prep.reduction
-    R = rigid_body_modes(prep.model.points)
+    R = rigid_body_vectors(prep.model.points, (0.0, 0.0, 0.0))
     R_f = R[red.free]
     np.testing.assert_allclose(red.T_f @ R_f, R, rtol=0, atol=1e-12 * np.abs(R).max())
-    M_ff = red.project(prep.M, "f", "f")
+    M_ff = red.ff(prep.M)
     MR = R_f.T @ (M_ff @ R_f)
     c = at
     closed = np.zeros((6, 6))

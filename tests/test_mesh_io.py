@@ -10,7 +10,8 @@ from conftest import MESHES, STEEL, write_case, write_mesh
 from hullvib.case import load_case
 from hullvib.errors import InputError
 from hullvib.mesh import Mesh, read_mesh, write_gmsh
-from hullvib.run import prepare, run_static
+from hullvib.analyses.static import run_static
+from hullvib.prepare import prepare
 
 ABAQUS = """*HEADING
 two beams and a quad, hand written

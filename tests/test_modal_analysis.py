@@ -13,7 +13,8 @@ import pytest
 import scipy.linalg
 
 from hullvib.case import load_case
-from hullvib.run import prepare, run_modal
+from hullvib.analyses.modal import run_modal
+from hullvib.prepare import prepare
 
 
 def _hullvib(*args, cwd=None):
@@ -97,12 +98,12 @@ def test_effective_masses_sum_to_total_mass(tmp_path):
     path = _block_case(tmp_path)
     prep = prepare(load_case(path))
     red = prep.reduction
-    K = red.project(prep.K, "f", "f").toarray()
-    M = red.project(prep.M, "f", "f").toarray()
+    K = red.ff(prep.K).toarray()
+    M = red.ff(prep.M).toarray()
     w2, phi = scipy.linalg.eigh(K, M)
-    from hullvib.modes import classify_modes
+    from hullvib.mode_classification import classify_modes
 
-    table = classify_modes(prep, phi, w2, None, None)
+    table = classify_modes(prep.model, prep.M, red.expand(phi), w2, prep.massprops.cg)
     for col in ("eff_mass_x", "eff_mass_y", "eff_mass_z"):
         assert np.sum(table[col]) == pytest.approx(1.0, abs=1e-9)
 
@@ -113,8 +114,8 @@ def test_sturm_check_flags_missing_mode(tmp_path):
     path = _block_case(tmp_path)
     prep = prepare(load_case(path))
     red = prep.reduction
-    K = red.project(prep.K, "f", "f")
-    M = red.project(prep.M, "f", "f")
+    K = red.ff(prep.K)
+    M = red.ff(prep.M)
     w2 = np.sort(scipy.linalg.eigvalsh(K.toarray(), M.toarray()))
     full = sturm_check(K, M, w2[:5])
     assert full["ok"], full["message"]

@@ -9,7 +9,8 @@ from hullvib.errors import InputError
 
 pytest.importorskip("pyvista")
 
-from hullvib.post.render import VIEWS, _views, render_mesh  # noqa: E402
+from hullvib.api import render_mesh  # noqa: E402  (takes case files too)
+from hullvib.post.render import VIEWS, panel_views  # noqa: E402
 
 HERE = os.path.dirname(__file__)
 FRAME = os.path.join(HERE, "..", "cases", "examples", "frame_static.toml")
@@ -48,11 +49,11 @@ def test_render_mesh_bad_input(tmp_path):
 
 
 def test_views():
-    assert _views("side", 3) == ["side"] * 3
-    assert _views(["front", "side"], 3) == ["front", "side", "front"]
+    assert panel_views("side", 3) == ["side"] * 3
+    assert panel_views(["front", "side"], 3) == ["front", "side", "front"]
     assert set(VIEWS) == {"iso", "side", "front", "top"}
     with pytest.raises(InputError, match="unknown view"):
-        _views("left", 1)
+        panel_views("left", 1)
 
 
 def test_render_modes_per_panel_views(tmp_path):
@@ -67,6 +68,6 @@ def test_render_modes_per_panel_views(tmp_path):
     assert _distinct_colours(out) > 50
     with pytest.raises(InputError, match="unknown view"):
         render_modes(res, [1], out, view="below")
-    # the result folder names its case, so render_mesh draws it by element set
+    # the result folder keeps the model geometry, so render_mesh draws it by element set
     render_mesh(res, str(tmp_path / "mesh.png"), panel_size=(240, 240))
     assert os.path.getsize(str(tmp_path / "mesh.png")) > 3_000

@@ -9,10 +9,10 @@ from hullvib.terrain import (
     ObstacleSequence,
     TableProfile,
     load_table_profile,
+    FlatProfile,
     kmh_to_ms,
-    support_motion,
-    support_time_lags,
 )
+from hullvib.transient import TransientSetup, arrival_times, prescribed_motion
 
 
 def _fd_check(profile, s, h=1e-5):
@@ -143,25 +143,33 @@ def test_load_table_profile(tmp_path):
 
 
 def test_arrival_times_and_motion():
-    x = np.array([3.25, 0.25, -2.75])
-    start, v = 1.5, kmh_to_ms(40.0)
+    # three supports on the left track run over a haversine bump, one on the right over flat
+    # ground; columns 0 and 2 of the supported DOFs are not driven
+    x = np.array([3.25, 0.25, -2.75, 1.0])
+    track = np.array([1, 1, 1, -1])
+    start, v, H, L = 1.5, kmh_to_ms(40.0), 0.1, 1.0
     assert v == pytest.approx(40 / 3.6)
-    t_arr = support_time_lags(x, start, v)
+    t_arr = arrival_times(x, start, v)
     # closed form: support i reaches s = 0 after travelling start + x_front - x_i
-    np.testing.assert_allclose(t_arr, (start + 3.25 - x) / v)
-    # motion: each support sees the same bump shifted by its lag; chain rule v h', v^2 h''
-    bump = ObstacleSequence([Obstacle("haversine", 0.1, 1.0)])
+    np.testing.assert_allclose(t_arr, (start + 3.25 - x) / v, rtol=1e-15)
+    driven = np.array([1, 3, 4, 5])
+    setup = TransientSetup(probes=(), profile_left=ObstacleSequence([Obstacle("haversine", H, L)]),
+                           profile_right=FlatProfile(), start=start, speed=v, driven_dofs=driven,
+                           driven_x=x, driven_track=track, arrival_s=t_arr)
     # grid offset so no sample sits (up to rounding) on the curvature jump at the bump ends
     t = np.linspace(0.0, 1.5, 1501) + 1.234e-4
-    z, zd, zdd = support_motion(bump, t, x, start, v)
-    assert z.shape == (1501, 3)
+    z, zd, zdd = prescribed_motion(setup, 6)(t)
+    assert z.shape == (1501, 6)
+    for out in (z, zd, zdd):
+        assert not out[:, [0, 2]].any() and not out[:, driven[3]].any()
+    w = 2 * np.pi / L
     for i in range(3):
-        s = v * (t - t_arr[i])
-        # (s computed from the lags differs by rounding only)
-        np.testing.assert_allclose(z[:, i], bump.height(s), atol=1e-12)
-        np.testing.assert_allclose(zd[:, i], v * bump.slope(s), atol=1e-10)
-        np.testing.assert_allclose(zdd[:, i], v**2 * bump.curvature(s), atol=1e-8)
+        # haversine h(u) = H/2 (1 - cos(w u)) on 0 <= u < L, u = v (t - t_i); chain rule v h', v^2 h''
+        u = v * (t - t_arr[i])
+        on = (u >= 0) & (u < L)
+        np.testing.assert_allclose(z[:, driven[i]], np.where(on, 0.5 * H * (1 - np.cos(w * u)), 0.0), atol=1e-12)
+        np.testing.assert_allclose(zd[:, driven[i]], np.where(on, v * 0.5 * H * w * np.sin(w * u), 0.0), atol=1e-10)
+        np.testing.assert_allclose(zdd[:, driven[i]], np.where(on, v**2 * 0.5 * H * w**2 * np.cos(w * u), 0.0),
+                                   atol=1e-8)
         # peak passes each support at its lag + L/(2 v)
-        assert t[np.argmax(z[:, i])] == pytest.approx(t_arr[i] + 0.5 / v, abs=1e-3)
-    with pytest.raises(ValueError):
-        support_time_lags(x, start, 0.0)
+        assert t[np.argmax(z[:, driven[i]])] == pytest.approx(t_arr[i] + 0.5 / v, abs=1e-3)

@@ -146,7 +146,7 @@ def test_committed_mesh_is_reproduced(tmp_path):
 
 def test_mass_and_cg():
     from hullvib.case import load_case
-    from hullvib.run import prepare
+    from hullvib.prepare import prepare
 
     prep = prepare(load_case(os.path.join(CASES, "modal.toml")))
     mp = prep.massprops

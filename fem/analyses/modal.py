@@ -1,0 +1,114 @@
+"""Modal analysis of a prepared model: lowest modes, Sturm check, mode classification.
+
+Eigenproblem ``K_ff phi = omega^2 M_ff phi`` on the free DOFs (:mod:`hullvib.analyses.eigen`);
+nonlinear springs enter through their tangent stiffness at the static equilibrium under the
+case's loads (at zero deflection without loads).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import InputError
+
+
+def solve_modes(K_ff, M_ff, nmodes, method="arpack", solver="auto", shift=None, tol=None):
+    """Lowest ``nmodes`` eigenpairs of K phi = omega^2 M phi by ARPACK or subspace iteration.
+
+    Returns ``(omega2 (n,), phi (nf, n), info)``; ``info`` holds the subspace iteration's
+    statistics (empty for ARPACK).
+    """
+    from .eigen import eigen_arpack, eigen_subspace
+
+    info = {}
+    if method == "subspace":
+        omega2, phi, info = eigen_subspace(K_ff, M_ff, nmodes, tol=tol or 1e-8, shift=shift, solver=solver)
+    else:
+        omega2, phi = eigen_arpack(K_ff, M_ff, nmodes, shift=shift, solver=solver, tol=tol or 0.0)
+    return omega2, phi, info
+
+
+def modal_options(analysis: dict) -> dict:
+    """Eigen-solver options of an ``[analysis]`` table."""
+    an = analysis
+    return dict(modes=int(an.get("modes", 10)), method=an.get("method", "arpack"), solver=an.get("solver", "auto"),
+                shift=an.get("shift"), tol=an.get("tol"), sturm=an.get("sturm_check", True))
+
+
+def linearised_stiffness(prep):
+    """(K_t (nf, nf), where) tangent stiffness of the nonlinear springs (zero matrix if none).
+
+    Taken at the static equilibrium under the case's loads (gravity settles the
+    suspension) when there are loads, otherwise at zero deflection; ``where`` says which
+    (None without nonlinear springs).
+    """
+    from ..nonlinear import nonlinear_system, tangent_stiffness
+
+    red = prep.reduction
+    system = nonlinear_system(prep.model, red)
+    if system is None:
+        return sp.csr_matrix((red.nf, red.nf)), None
+    u0 = np.zeros(red.nf)
+    f_f = red.free_part(prep.load())
+    if np.any(f_f):
+        from .nonlinear_newmark import static_equilibrium
+
+        u0 = static_equilibrium(red.ff(prep.K), system, f_f, solver=prep.analysis_option("solver", "auto"))
+    where = "static equilibrium under the case loads" if np.any(f_f) else "zero deflection"
+    return tangent_stiffness(system, u0), where
+
+
+def run_modal(prep):
+    """Modal analysis of a :class:`hullvib.prepare.PreparedModel` -> :class:`hullvib.results.ModalResult`."""
+    from ..linalg import _pick_solver
+    from ..mode_classification import classify_modes
+    from ..prepare import case_info, model_geometry
+    from ..results import ModalResult, frozen_mapping
+    from .eigen import sturm_check
+
+    case, model, red = prep.case, prep.model, prep.reduction
+    opt = modal_options(case.data["analysis"])
+    K_ff = red.ff(prep.K)
+    M_ff = red.ff(prep.M)
+    K_t, linearised_at = linearised_stiffness(prep)
+    K_ff = K_ff + K_t
+    n_mass = int(np.count_nonzero(M_ff.diagonal() > 0))
+    if n_mass == 0:
+        raise InputError("modal analysis of a massless model: give materials a density rho or add [[masses]]",
+                         file=case.path, key="materials")
+    nmodes = opt["modes"]
+    if nmodes >= min(red.nf, n_mass):
+        raise InputError(f"asks for {nmodes} modes but the model has only {min(red.nf, n_mass)} DOFs with mass",
+                         file=case.file_of("analysis"), key="analysis.modes")
+    timings = dict(prep.timings)
+    t0 = time.perf_counter()
+    omega2, phi, info = solve_modes(K_ff, M_ff, nmodes, opt["method"], opt["solver"], opt["shift"], opt["tol"])
+    timings["eigen"] = time.perf_counter() - t0
+    omega2 = np.where(np.abs(omega2) < 1e-12 * max(np.abs(omega2).max(), 1.0), 0.0, omega2)
+    freq = np.sqrt(np.clip(omega2, 0.0, None)) / (2 * np.pi)
+    phi_full = red.expand(phi)                                     # (ndof, n)
+    shapes = phi_full.T.reshape(nmodes, model.n_nodes, 6)
+    solver_name = _pick_solver(opt["solver"])
+    summary = {"frequencies_hz": freq.tolist(), "method": opt["method"], "solver": solver_name}
+    if info:
+        summary["subspace"] = {k: v for k, v in info.items() if isinstance(v, (int, float, bool, str))}
+    if linearised_at:
+        summary["nonlinear_springs_linearised_at"] = linearised_at
+    if opt["sturm"]:
+        t2 = time.perf_counter()
+        try:
+            sc = sturm_check(K_ff, M_ff, omega2, solver=opt["solver"])
+        except MemoryError:  # the modes are valid; only their completeness proof is missing
+            sc = {"ok": None, "skipped": True,
+                  "message": f"Sturm check skipped: not enough memory to factorise K - sigma M ({red.nf} DOFs); "
+                             "install scikit-sparse (CHOLMOD) or set sturm_check = false"}
+        timings["sturm_check"] = time.perf_counter() - t2
+        summary["sturm_check"] = sc
+    table = classify_modes(model, prep.M, phi_full, omega2, prep.massprops.cg)
+    summary["kinds"] = list(table["kind"])
+    return ModalResult(frequencies_hz=freq, omega2=omega2, shapes=shapes, method=opt["method"], solver=solver_name,
+                       table=frozen_mapping(table), summary=frozen_mapping(summary), case=case_info(prep),
+                       geometry=model_geometry(model), timings=frozen_mapping(timings))
