@@ -236,6 +236,11 @@ def test_response_starts_at_arrival_times(coarse_bump):
         arrival = (1.5 + x_front - x) / v
         uz = h[f"{name}.uz"]
         assert np.all(uz[t <= arrival - 1e-9] == 0.0), name
+        # and then follows the haversine profile H/2 (1 - cos(2 pi s / L)) of the case (H = 0.1 m,
+        # L = 0.2 m) at s = v (t - arrival), exactly: the prescribed motion is not integrated
+        s = v * (t - arrival)
+        profile = np.where((s >= 0) & (s <= 0.2), 0.05 * (1 - np.cos(2 * np.pi * s / 0.2)), 0.0)
+        np.testing.assert_allclose(uz, profile, rtol=0, atol=1e-9, err_msg=name)
         if arrival + 0.01 < t[-1]:
             assert uz[(t > arrival + 0.005) & (t < arrival + 0.015)].max() > 0.01, name
     assert summary["first_arrival_s"] == pytest.approx(first)
