@@ -1,8 +1,13 @@
 """ARPACK and subspace eigensolvers, Sturm check.
 
-References: dense ``scipy.linalg.eigh(K, M)`` (LAPACK) on the same matrices; for the square
-Laplacian the repeated roots follow from separation of variables, lambda_ij = mu_i + mu_j.
+References: dense ``scipy.linalg.eigh(K, M)`` (LAPACK) on the same matrices; for the 3000-DOF
+problem LAPACK's banded solver (``scipy.linalg.eig_banded``, dsbevx) on ``M^-1/2 K M^-1/2``; the
+residual ``K phi - lambda M phi`` of every returned pair; for the square Laplacian the repeated
+roots follow from separation of variables, lambda_ij = mu_i + mu_j.
 """
+
+import functools
+
 
 import numpy as np
 import pytest
@@ -41,6 +46,30 @@ def rect_problem_3000(seed=7):
     L = sp.kron(laplacian_1d(60, False), sp.identity(50)) + sp.kron(sp.identity(60), laplacian_1d(50, False))
     rng = np.random.default_rng(seed)
     return (1e4 * L).tocsr(), sp.diags(rng.uniform(0.5, 1.5, 3000)).tocsr()
+
+
+@functools.lru_cache(maxsize=1)
+def rect_problem_3000_reference(count=25):
+    """Lowest ``count`` roots of rect_problem_3000 by LAPACK's banded symmetric solver.
+
+    With M diagonal, K phi = lambda M phi is the standard problem of A = M^-1/2 K M^-1/2, banded
+    with half-bandwidth 50 (the 50-point rows of the Kronecker ordering).
+    """
+    K, M = rect_problem_3000()
+    d = 1.0 / np.sqrt(M.diagonal())
+    A = sp.csr_matrix(K.multiply(d[:, None]).multiply(d[None, :]))
+    band = 50
+    ab = np.zeros((band + 1, A.shape[0]))
+    for k in range(band + 1):  # LAPACK upper band storage: ab[band - k, k:] = diag(A, k)
+        ab[band - k, k:] = A.diagonal(k)
+    assert A.diagonal(band + 1).size == 0 or not np.any(A.diagonal(band + 1))
+    return sla.eig_banded(ab, select="i", select_range=(0, count - 1), eigvals_only=True)
+
+
+def assert_eigen_residuals(K, M, w, phi, tol):
+    """||K phi_i - w_i M phi_i|| <= tol ||K phi_i|| for every returned pair (the definition itself)."""
+    R = K @ phi - (M @ phi) * w
+    np.testing.assert_array_less(np.linalg.norm(R, axis=0), tol * np.linalg.norm(K @ phi, axis=0))
 
 
 def free_bushing_structure(nn=10, seed=3):
@@ -155,12 +184,19 @@ def test_free_free_six_rigid_body_roots():
     assert sturm_check(K, M, wa)["ok"]
 
 
-def test_arpack_and_subspace_agree_on_3000_dof_problem():
+def test_3000_dof_problem_matches_banded_lapack():
     K, M = rect_problem_3000()
+    w_ref = rect_problem_3000_reference()
     wa, pa = eigen_arpack(K, M, 25)
     ws, ps, info = eigen_subspace(K, M, 25)
     assert info["converged"] and info["factorizations"] == len(info["shifts"]) >= 1
     assert set(info) >= {"iterations", "shifts", "factorizations", "converged"}
+    np.testing.assert_allclose(wa, w_ref, rtol=1e-9)
+    # subspace iteration stops at a relative eigenvalue change of 1e-8 by default: rtol 1e-7
+    np.testing.assert_allclose(ws, w_ref, rtol=1e-7)
+    assert_eigen_residuals(K, M, wa, pa, 1e-8)
+    assert_eigen_residuals(K, M, ws, ps, 1e-3)  # residual ~ sqrt of the eigenvalue error
+    # cross-check of the two solvers of the code on the same problem
     np.testing.assert_allclose(ws, wa, rtol=1e-7)
     assert np.all(np.diff(wa) >= 0) and np.all(np.diff(ws) >= 0)
     assert_mass_normalised(pa, M)
@@ -196,5 +232,7 @@ def test_subspace_shifting_reduces_iterations():
     # convergence with a fixed shift only: same answer, never fewer iterations
     w_fixed, _, fixed = eigen_subspace(K, M, 10, tol=1e-10, max_iter=400, accelerate=False)
     assert fixed["converged"] and fixed["factorizations"] == 1
-    np.testing.assert_allclose(w_shifted, w_fixed, rtol=1e-8)
+    w_ref = rect_problem_3000_reference()[:10]
+    np.testing.assert_allclose(w_shifted, w_ref, rtol=1e-8)
+    np.testing.assert_allclose(w_fixed, w_ref, rtol=1e-8)
     assert shifted["iterations"] <= fixed["iterations"]
