@@ -61,7 +61,9 @@ def pulse(t: float) -> np.ndarray:
 
 
 def child(size: str, path: str, steps: int, nmodes: int, outdir: str) -> dict:
-    from hullvib.analyses.newmark import NewmarkOptions, newmark_direct, rayleigh_damping
+    from hullvib.analyses.damping import rayleigh_damping
+    from hullvib.analyses.newmark import newmark_direct
+    from hullvib.analyses.newmark_core import NewmarkOptions
 
     t0 = time.perf_counter()
     K, M, S, B = grid_model(GRID[size])
@@ -73,11 +75,12 @@ def child(size: str, path: str, steps: int, nmodes: int, outdir: str) -> dict:
         rec.update(factor_seconds=res.info["factor_seconds"], solver=res.info["solver"])
     else:
         import scipy.sparse.linalg as spla
-        from hullvib.analyses.modal_superposition import modal_superposition, rayleigh_modal_damping
-        from hullvib.analyses.newmark import _factorize
+        from hullvib.analyses.damping import rayleigh_modal_damping
+        from hullvib.analyses.modal_superposition import modal_superposition
+        from hullvib.linalg import factorize
 
         t1 = time.perf_counter()
-        lu = _factorize(K)  # shift sigma = 0 (K is SPD: Dirichlet faces)
+        lu = factorize(K)  # shift sigma = 0 (K is SPD: Dirichlet faces)
         op = spla.LinearOperator(K.shape, matvec=lu.solve, dtype=float)
         omega2, phi = spla.eigsh(K, k=nmodes, M=M, sigma=0.0, OPinv=op, which="LM")
         rec["eigen_seconds"] = time.perf_counter() - t1

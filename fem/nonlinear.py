@@ -41,7 +41,7 @@ def nonlinear_system(model, red):
     """NonlinearSystem over the free/supported partitions, or None if the model has no nonlinear element."""
     if not has_nonlinear(model):
         return None
-    from .analyses.nonlinear_newmark import NonlinearSystem
+    from .analyses.nonlinear_system import NonlinearSystem
     from .elements.nonlinear_spring import NonlinearElements
 
     gs, gd = model.groups.get("nl_spring"), model.groups.get("nl_damper")

@@ -7,14 +7,14 @@ import pytest
 import scipy.sparse as sp
 
 from hullvib.errors import InputError, ModelError
-from hullvib.analyses.newmark import (
-    NewmarkOptions,
+from hullvib.analyses.damping import rayleigh_damping
+from hullvib.analyses.newmark import newmark_direct
+from hullvib.analyses.newmark_core import NewmarkOptions
+from hullvib.analyses.newmark_stability import (
     algorithmic_damping,
     check_stability,
     critical_time_step,
     newmark_amplification,
-    newmark_direct,
-    rayleigh_damping,
     spectral_radius,
 )
 

@@ -4,8 +4,11 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from hullvib.analyses.newmark import NewmarkOptions, newmark_direct
-from hullvib.analyses.nonlinear_newmark import NonlinearSystem, newmark_nonlinear, static_equilibrium
+from hullvib.analyses.newmark import newmark_direct
+from hullvib.analyses.newmark_core import NewmarkOptions
+from hullvib.analyses.nonlinear_newmark import newmark_nonlinear
+from hullvib.analyses.nonlinear_static import static_equilibrium
+from hullvib.analyses.nonlinear_system import NonlinearSystem
 from hullvib.elements.nonlinear_spring import NonlinearElements, make_damper_law, make_spring_law
 from hullvib.errors import ModelError
 

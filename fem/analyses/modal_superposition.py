@@ -20,7 +20,6 @@ omitted modes is added (mode-displacement method).
 
 from __future__ import annotations
 
-import math
 import time as _time
 
 import numpy as np
@@ -28,65 +27,45 @@ import scipy.sparse as sp
 from numba import njit
 
 from hullvib.errors import InputError, ModelError
-from hullvib.analyses.newmark import (
-    NewmarkOptions,
-    TransientResult,
-    _ForceHistory,
-    _n_prescribed,
-    _output_operators,
-    _prescribed_history,
-    _progress_every,
-    check_stability,
-    newmark_coefficients,
-)
 
-__all__ = ["modal_superposition", "rayleigh_modal_damping"]
+from . import newmark_core as core
+from .damping import rayleigh_modal_damping
+from .newmark_core import NewmarkOptions, TransientResult, newmark_corrector, newmark_predictor, record_sample
+from .newmark_stability import check_stability
 
-_CHUNK = 4096  # time steps per block of precomputed modal loads (bounds memory)
-
-
-def rayleigh_modal_damping(omega2, alpha: float, beta: float) -> np.ndarray:
-    """Modal damping ratios of ``C = alpha M + beta K``: ``zeta_i = alpha/(2 w_i) + beta w_i/2``.
-
-    Parameters
-    ----------
-    omega2 : (n,) squared circular frequencies (rad^2/s^2); rigid modes (w = 0) get zeta = 0
-        (their damping ``2 zeta w = alpha`` is then lost: use explicit modal damping instead).
-    """
-    w = np.sqrt(np.maximum(np.asarray(omega2, dtype=float), 0.0))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        z = np.where(w > 0, 0.5 * alpha / w + 0.5 * beta * w, 0.0)
-    return z
+__all__ = ["modal_superposition", "ModalStep", "rayleigh_modal_damping"]
 
 
 @njit(cache=True)
-def _modal_newmark_block(q, qd, qdd, P, cdamp, kinv, coef, step0, oe, fe, Q, Qd, Qdd, QF):
-    """Advance the modal states over the loads ``P (ns, n)`` of steps ``step0+1 .. step0+ns``.
-
-    ``q, qd, qdd (n,)`` are updated in place; states are written into ``Q, Qd, Qdd`` at
-    steps multiple of ``oe`` (row ``step // oe``) and into ``QF`` at multiples of ``fe``.
-    """
-    c0, c1, c2, c3, c4, c5, c6, c7 = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5], coef[6], coef[7]
-    ns, n = P.shape
-    for s in range(ns):
-        step = step0 + s + 1
+def modal_steps(q, qd, qdd, P, omega2, cdamp, kinv, coef, s0, every, field_every, first, first_field,
+                U, V, A, UF):
+    """Advance the decoupled modal equations over the modal loads ``P (nb, n)`` of steps
+    ``s0 + 1 .. s0 + nb``: ``dq_i = (P_i - w_i^2 q_i + (c2 qd + c3 qdd)_i + 2 zeta_i w_i
+    (c4 qd + c5 qdd)_i) / (w_i^2 + c1 2 zeta_i w_i + c0)``, then the Newmark update."""
+    n = q.shape[0]
+    hm = np.empty(n)
+    hc = np.empty(n)
+    dq = np.empty(n)
+    for s in range(P.shape[0]):
+        newmark_predictor(qd, qdd, coef, hm, hc)
         for i in range(n):
-            r = P[s, i] + (c0 * q[i] + c2 * qd[i] + c3 * qdd[i]) + cdamp[i] * (c1 * q[i] + c4 * qd[i] + c5 * qdd[i])
-            qn = r * kinv[i]
-            an = c0 * (qn - q[i]) - c2 * qd[i] - c3 * qdd[i]
-            qd[i] += c6 * qdd[i] + c7 * an
-            q[i] = qn
-            qdd[i] = an
-        if step % oe == 0:
-            k = step // oe
-            for i in range(n):
-                Q[k, i] = q[i]
-                Qd[k, i] = qd[i]
-                Qdd[k, i] = qdd[i]
-        if fe > 0 and step % fe == 0:
-            k = step // fe
-            for i in range(n):
-                QF[k, i] = q[i]
+            dq[i] = (P[s, i] - omega2[i] * q[i] + hm[i] + cdamp[i] * hc[i]) * kinv[i]
+        newmark_corrector(q, qd, qdd, dq, coef, q, qd, qdd)
+        record_sample(s0 + 1 + s, q, qd, qdd, every, field_every, first, first_field, U, V, A, UF)
+
+
+class ModalStep(core.StepSolver):
+    """Diagonal modal step: ``q'' + 2 zeta w q' + w^2 q = phi^T R`` mode by mode (compiled)."""
+
+    def __init__(self, omega2, cdamp, coef):
+        self.omega2 = np.ascontiguousarray(omega2, dtype=float)
+        self.cdamp = np.ascontiguousarray(cdamp, dtype=float)
+        self.kinv = 1.0 / (self.omega2 + coef[1] * self.cdamp + coef[0])
+        self.n = self.omega2.shape[0]
+
+    def advance(self, s0: int, loads: np.ndarray, state: core.NewmarkState, samples: core.SampleBlock) -> None:
+        modal_steps(state.u, state.v, state.a, loads, self.omega2, self.cdamp, self.kinv, state.coef, s0,
+                    *samples.args)
 
 
 def _normalise_modes(phi: np.ndarray, M) -> tuple[np.ndarray, np.ndarray]:
@@ -167,95 +146,30 @@ def modal_superposition(
 
     t_pre = _time.perf_counter()
     phi_n, Mphi_n = _normalise_modes(phi, M)
-    npres = _n_prescribed(K_fp, C_fp, M_fp, output_matrix_p)
-    nsteps = options.nsteps
-    dt, beta, gamma = float(options.dt), float(options.beta), float(options.gamma)
-    times = dt * np.arange(nsteps + 1)
-    loads = _ForceHistory(force, nf)
-    hist = _prescribed_history(prescribed, times, npres)
+    problem = core.TransientProblem(options, nf, force=force, prescribed=prescribed, K_fp=K_fp, C_fp=C_fp, M_fp=M_fp,
+                               output_matrix=output_matrix, output_matrix_p=output_matrix_p, u0=u0, v0=v0)
+    problem.project_on(phi_n)
+    B = problem.B
+    recorder = core.OutputRecorder(problem, n, np.asarray(B @ phi_n) if B is not None else None,
+                              to_field=lambda q: phi_n @ q, keep_states=True)
 
-    # modal coupling operators (n, np): phi^T K_fp, phi^T C_fp, phi^T M_fp
-    cpl = []
-    if hist is not None:
-        for j, Bk in enumerate((K_fp, C_fp, M_fp)):
-            if Bk is not None:
-                Bk = sp.csr_matrix(Bk, dtype=float)
-                if Bk.shape != (nf, npres):
-                    raise InputError(f"coupling block has shape {Bk.shape}, expected ({nf}, {npres})")
-                cpl.append((np.asarray((Bk.T @ phi_n).T), j))
-    phiT_S = None
-    if loads.kind == "separable":
-        S = loads.S
-        phiT_S = np.asarray((S.T @ phi_n).T) if sp.issparse(S) else phi_n.T @ S
-    elif loads.kind == "constant":
-        p_const = phi_n.T @ loads.const
-
-    def modal_loads(s0: int, s1: int) -> np.ndarray:
-        """Modal loads (s1 - s0, n) at steps s0 .. s1 - 1."""
-        P = np.zeros((s1 - s0, n))
-        if loads.kind == "constant":
-            P += p_const
-        elif loads.kind == "separable":
-            G = np.array([loads.amplitudes(t) for t in times[s0:s1]])
-            P += G @ phiT_S.T
-        elif loads.kind == "callable":
-            for r, t in enumerate(times[s0:s1]):
-                P[r] = phi_n.T @ loads.at(t)
-        for Bm, j in cpl:
-            P -= hist[j][s0:s1] @ Bm.T
-        return P
-
-    B, Bp, nrec = _output_operators(output_matrix, output_matrix_p, nf, npres)
-    Bphi = np.asarray(B @ phi_n) if B is not None else None
-
-    q = np.zeros(n) if u0 is None else Mphi_n.T @ np.asarray(u0, dtype=float).ravel()
-    qd = np.zeros(n) if v0 is None else Mphi_n.T @ np.asarray(v0, dtype=float).ravel()
+    q = Mphi_n.T @ problem.u0
+    qd = Mphi_n.T @ problem.v0
     cdamp = 2.0 * zeta * w
-    p0 = modal_loads(0, 1)[0]
-    qdd = p0 - cdamp * qd - omega2 * q
+    qdd = problem.external_rows(0, 1)[0] - cdamp * qd - omega2 * q
 
-    coef = np.array(newmark_coefficients(dt, beta, gamma))
-    kinv = 1.0 / (omega2 + coef[1] * cdamp + coef[0])
-    oe, fe = int(options.output_every), int(options.field_every)
-    nout = nsteps // oe + 1
-    Q, Qd, Qdd = np.empty((nout, n)), np.empty((nout, n)), np.empty((nout, n))
-    QF = np.empty((nsteps // fe + 1 if fe else 0, n))
-    Q[0], Qd[0], Qdd[0] = q, qd, qdd
-    if fe:
-        QF[0] = q
+    dt, beta, gamma = float(options.dt), float(options.beta), float(options.gamma)
+    coef = np.array(core.newmark_coefficients(dt, beta, gamma))
+    step = ModalStep(omega2, cdamp, coef)
+    state = core.NewmarkState(q, qd, qdd, coef)
+    recorder.record_initial(q, qd, qdd)
     pre_seconds = _time.perf_counter() - t_pre
+    loop_seconds = core.integrate(problem, step, state, recorder, progress)
 
-    pevery = _progress_every(nsteps)
-    t_loop = _time.perf_counter()
-    step = 0
-    while step < nsteps:
-        s1 = min(nsteps, step + _CHUNK)
-        if progress is not None:  # keep ~1 % granularity of the progress calls
-            s1 = min(s1, (step // pevery + 1) * pevery)
-        P = modal_loads(step + 1, s1 + 1)
-        _modal_newmark_block(q, qd, qdd, P, cdamp, kinv, coef, step, oe, fe, Q, Qd, Qdd, QF)
-        step = s1
-        if progress is not None:
-            progress(step, nsteps)
-    loop_seconds = _time.perf_counter() - t_loop
-
-    rec_steps = np.arange(nout) * oe
-    if Bphi is not None:
-        Yu, Yv, Ya = Q @ Bphi.T, Qd @ Bphi.T, Qdd @ Bphi.T
-    else:
-        Yu, Yv, Ya = np.zeros((nout, nrec)), np.zeros((nout, nrec)), np.zeros((nout, nrec))
-    if Bp is not None and hist is not None:
-        Yu += (Bp @ hist[0][rec_steps].T).T
-        Yv += (Bp @ hist[1][rec_steps].T).T
-        Ya += (Bp @ hist[2][rec_steps].T).T
-    fields = [(times[k * fe], phi_n @ QF[k]) for k in range(QF.shape[0])] if fe else []
-
+    Q = recorder.states
     info = dict(
-        method="modal_superposition", nsteps=nsteps, dt=dt, beta=beta, gamma=gamma, nfree=nf, nmodes=n,
-        nprescribed=npres, nrec=nrec, precompute_seconds=pre_seconds, loop_seconds=loop_seconds,
-        force_kind=loads.kind, modal_states={"q": Q, "qd": Qd, "qdd": Qdd},
+        method="modal_superposition", nsteps=problem.nsteps, dt=dt, beta=beta, gamma=gamma, nfree=nf, nmodes=n,
+        nprescribed=problem.npres, nrec=problem.nrec, precompute_seconds=pre_seconds, loop_seconds=loop_seconds,
+        force_kind=problem.loads.kind, modal_states={"q": Q["u"], "qd": Q["v"], "qdd": Q["a"]},
     )
-    return TransientResult(
-        time=times[rec_steps], outputs={"u": Yu, "v": Yv, "a": Ya}, fields=fields,
-        steps_per_second=nsteps / loop_seconds if loop_seconds > 0 else math.inf, info=info,
-    )
+    return core.transient_result(recorder, loop_seconds, info)

@@ -40,8 +40,11 @@ Dampers (``make_damper_law``): ``{type = "linear", c = N s/m}`` (``F = c v``) an
 ``{type = "quadratic", c = N s^2/m^2}`` (``F = c |v| v``, the turbulent orifice law of
 hydro-gas units).
 
-Every law also packs itself as ``(kind, params)`` (:meth:`SpringLaw.packed`) for the
-compiled step kernel of :mod:`hullvib.analyses.nonlinear_newmark`.
+Every law packs itself as ``(kind, params)`` (:meth:`SpringLaw.packed`). The laws are
+evaluated by ONE implementation, the compiled :func:`spring_eval` / :func:`damper_eval` over
+packed parameters: the step kernels of :mod:`hullvib.analyses.newton_steps` call them
+directly, and :meth:`SpringLaw.evaluate` / :meth:`DamperLaw.evaluate` call the same
+functions, so what the law tests check is what the integrators run.
 """
 
 from __future__ import annotations
@@ -51,6 +54,7 @@ import abc
 import math
 
 import numpy as np
+from numba import njit
 
 from hullvib.errors import ModelError
 
@@ -69,10 +73,111 @@ __all__ = [
     "LAW_TABLE",
     "LAW_POLYNOMIAL",
     "LAW_HYDROGAS",
+    "DAMPER_LINEAR",
+    "DAMPER_QUADRATIC",
+    "spring_eval",
+    "damper_eval",
 ]
 
 LAW_TABLE, LAW_POLYNOMIAL, LAW_HYDROGAS = 0, 1, 2
 DAMPER_LINEAR, DAMPER_QUADRATIC = 0, 1
+
+
+# ------------------------------------------------------- compiled evaluation
+
+
+@njit(cache=True)
+def spring_eval(kinds, offs, params, delta, F, k):
+    """Forces ``F`` and tangents ``k`` of springs ``i`` with law ``kinds[i]`` at ``params[offs[i]:]``.
+
+    Layouts (see the ``packed`` methods): table ``[n, slope_before, slope_after, x (n),
+    y (n), d_right (n-1), d_left (n-1)]`` in Hermite form; polynomial ``[nc, c_0 .. c_{nc-1}]``
+    (Horner); hydro-gas ``[p0, A, V0, n]``. Returns -1, or the index of the first spring
+    outside its law's range (hydro-gas gas volume ``V0 - A delta <= 0``).
+    """
+    for i in range(delta.shape[0]):
+        z = delta[i]
+        o = offs[i]
+        kind = kinds[i]
+        if kind == LAW_TABLE:
+            n = int(params[o])
+            xo = o + 3
+            yo = xo + n
+            dro = yo + n
+            dlo = dro + n - 1
+            if z < params[xo]:
+                F[i] = params[yo] + params[o + 1] * (z - params[xo])
+                k[i] = params[o + 1]
+            elif z > params[xo + n - 1]:
+                F[i] = params[yo + n - 1] + params[o + 2] * (z - params[xo + n - 1])
+                k[i] = params[o + 2]
+            else:
+                lo = 0
+                hi = n - 1
+                while hi - lo > 1:
+                    mid = (lo + hi) // 2
+                    if params[xo + mid] <= z:
+                        lo = mid
+                    else:
+                        hi = mid
+                x0 = params[xo + lo]
+                h = params[xo + lo + 1] - x0
+                t = (z - x0) / h
+                t2 = t * t
+                t3 = t2 * t
+                y0 = params[yo + lo]
+                y1 = params[yo + lo + 1]
+                dr = params[dro + lo]
+                dl = params[dlo + lo]
+                F[i] = (2 * t3 - 3 * t2 + 1) * y0 + (t3 - 2 * t2 + t) * h * dr + (3 * t2 - 2 * t3) * y1 \
+                    + (t3 - t2) * h * dl
+                k[i] = (6 * t2 - 6 * t) * (y0 - y1) / h + (3 * t2 - 4 * t + 1) * dr + (3 * t2 - 2 * t) * dl
+        elif kind == LAW_POLYNOMIAL:
+            nc = int(params[o])
+            f = params[o + nc]
+            g = 0.0
+            for j in range(nc - 2, -1, -1):
+                g = g * z + f
+                f = f * z + params[o + 1 + j]
+            F[i] = f
+            k[i] = g
+        else:
+            p0 = params[o]
+            A = params[o + 1]
+            V0 = params[o + 2]
+            ne = params[o + 3]
+            gas = V0 - A * z
+            if not gas > 0.0:
+                return i
+            f = p0 * A * (V0 / gas) ** ne
+            F[i] = f
+            k[i] = ne * A * f / gas
+    return -1
+
+
+@njit(cache=True)
+def damper_eval(kinds, offs, params, vel, F, c):
+    """Forces ``F`` and tangents ``c = dF/dv`` of dampers: linear ``c v``, quadratic ``c |v| v``."""
+    for i in range(vel.shape[0]):
+        cc = params[offs[i]]
+        if kinds[i] == DAMPER_LINEAR:
+            F[i] = cc * vel[i]
+            c[i] = cc
+        else:
+            av = abs(vel[i])
+            F[i] = cc * av * vel[i]
+            c[i] = 2.0 * cc * av
+
+
+def _evaluate_one_law(evaluator, law, x):
+    """Evaluate one law on an array through the compiled evaluator; returns (F, dF, bad)."""
+    z = np.asarray(x, dtype=float)
+    flat = np.ascontiguousarray(z.ravel())
+    n = flat.size
+    F = np.empty(n)
+    d = np.empty(n)
+    bad = evaluator(np.full(n, law.kind, dtype=np.int64), np.zeros(n, dtype=np.int64), law.packed(), flat, F, d)
+    return F.reshape(z.shape), d.reshape(z.shape), bad
 
 
 class SpringRangeError(ValueError):
@@ -234,24 +339,7 @@ class TableLaw(SpringLaw):
         self.description = f"table ({interpolation}, {x.size} points, preload {preload:g} N)"
 
     def evaluate(self, delta):
-        z = np.asarray(delta, dtype=float)
-        x, y = self.x, self.y
-        i = np.clip(np.searchsorted(x, z, side="right") - 1, 0, x.size - 2)
-        h = x[i + 1] - x[i]
-        t = (z - x[i]) / h
-        t2 = t * t
-        t3 = t2 * t
-        dr = self.d_right[i]
-        dl = self.d_left[i]
-        y0, y1 = y[i], y[i + 1]
-        F = (2 * t3 - 3 * t2 + 1) * y0 + (t3 - 2 * t2 + t) * h * dr + (3 * t2 - 2 * t3) * y1 + (t3 - t2) * h * dl
-        k = ((6 * t2 - 6 * t) * (y0 - y1)) / h + (3 * t2 - 4 * t + 1) * dr + (3 * t2 - 2 * t) * dl
-        lo = z < x[0]
-        hi = z > x[-1]
-        if lo.any() or hi.any():
-            F = np.where(lo, y[0] + self.slope_before * (z - x[0]), F)
-            F = np.where(hi, y[-1] + self.slope_after * (z - x[-1]), F)
-            k = np.where(lo, self.slope_before, np.where(hi, self.slope_after, k))
+        F, k, _ = _evaluate_one_law(spring_eval, self, delta)
         return F, k
 
     def typical_stiffness(self):
@@ -273,12 +361,7 @@ class PolynomialLaw(SpringLaw):
         self.description = "polynomial " + str(self.c.tolist())
 
     def evaluate(self, delta):
-        z = np.asarray(delta, dtype=float)
-        F = np.full(z.shape, self.c[-1])
-        k = np.zeros(z.shape)
-        for c in self.c[-2::-1]:
-            k = k * z + F
-            F = F * z + c
+        F, k, _ = _evaluate_one_law(spring_eval, self, delta)
         return F, k
 
     def typical_stiffness(self):
@@ -299,15 +382,14 @@ class HydrogasLaw(SpringLaw):
         self.description = f"hydrogas p0 {p0:g} Pa, A {area:g} m^2, V0 {volume:g} m^3, n {n:g}"
 
     def evaluate(self, delta):
-        z = np.asarray(delta, dtype=float)
-        gas = self.volume - self.area * z
-        bad = np.flatnonzero(~(gas > 0.0))
-        if bad.size:
+        F, k, bad = _evaluate_one_law(spring_eval, self, delta)
+        if bad >= 0:
+            z = np.asarray(delta, dtype=float)
+            out = np.flatnonzero(~(self.volume - self.area * z.ravel() > 0.0))
             raise SpringRangeError(
-                f"hydro-gas compression {float(np.max(z[bad])):.6g} m reaches the gas column length "
-                f"V0/A = {self.max_compression:.6g} m", bad)
-        F = self.p0 * self.area * (self.volume / gas) ** self.n
-        return F, self.n * self.area * F / gas
+                f"hydro-gas compression {float(np.max(z.ravel()[out])):.6g} m reaches the gas column length "
+                f"V0/A = {self.max_compression:.6g} m", out)
+        return F, k
 
     def typical_stiffness(self):
         return self.n * self.area * self.p0 * self.area / self.volume
@@ -365,11 +447,8 @@ class DamperLaw:
 
     def evaluate(self, velocity):
         """Force (N) and ``dF/dv`` (N s/m) at relative velocities ``velocity (n,)`` (m/s)."""
-        v = np.asarray(velocity, dtype=float)
-        if self.kind == DAMPER_LINEAR:
-            return self.c * v, np.full(v.shape, self.c)
-        a = np.abs(v)
-        return self.c * a * v, 2.0 * self.c * a
+        F, c, _ = _evaluate_one_law(damper_eval, self, velocity)
+        return F, c
 
     def packed(self):
         return np.array([self.c])
@@ -422,6 +501,7 @@ class NonlinearElements:
         self.names_dampers = list(names_dampers)
         self._spring_groups = _group_by_object(self.springs)
         self._damper_groups = _group_by_object(self.dampers)
+        self._packed = self.packed()
 
     @property
     def n_springs(self) -> int:
@@ -439,16 +519,18 @@ class NonlinearElements:
         SpringOutOfRange (a ModelError)
             A deflection outside a law's range (hydro-gas bottoming), naming the spring.
         """
-        delta = np.asarray(delta, dtype=float)
+        delta = np.ascontiguousarray(delta, dtype=float)
         F = np.empty(self.n_springs)
         k = np.empty(self.n_springs)
-        for law, idx in self._spring_groups:
-            try:
-                F[idx], k[idx] = law.evaluate(delta[idx])
-            except SpringRangeError as exc:
-                j = int(idx[exc.index[0]])
-                raise SpringOutOfRange(f"spring {self.names_springs[j]}: {exc} (deflection {delta[j]:.6g} m)",
-                                       j) from None
+        kinds, offs, params = self._packed[0]
+        if spring_eval(kinds, offs, params, delta, F, k) >= 0:
+            for law, idx in self._spring_groups:  # name the spring as the laws report it
+                try:
+                    law.evaluate(delta[idx])
+                except SpringRangeError as exc:
+                    j = int(idx[exc.index[0]])
+                    raise SpringOutOfRange(f"spring {self.names_springs[j]}: {exc} (deflection {delta[j]:.6g} m)",
+                                           j) from None
         return F, k
 
     def typical_stiffness(self) -> np.ndarray:
@@ -460,11 +542,11 @@ class NonlinearElements:
 
     def damper_forces(self, vel):
         """Forces ``F (nd,)`` and tangents ``c_t (nd,)`` at relative velocities ``vel (nd,)``."""
-        vel = np.asarray(vel, dtype=float)
+        vel = np.ascontiguousarray(vel, dtype=float)
         F = np.empty(self.n_dampers)
         c = np.empty(self.n_dampers)
-        for law, idx in self._damper_groups:
-            F[idx], c[idx] = law.evaluate(vel[idx])
+        kinds, offs, params = self._packed[1]
+        damper_eval(kinds, offs, params, vel, F, c)
         return F, c
 
     def packed(self):
