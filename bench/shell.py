@@ -5,11 +5,11 @@ Three paths, each size and path in its own subprocess (peak RSS from
 
 * ``kernels``: ``shell_mitc4_stiffness`` (ne, 24, 24) and ``shell_mitc4_lumped_mass`` (ne, 24);
 * ``assemble``: the same arrays, then ``hullvib.assembly.assemble_node_blocks`` (K, CSR) and
-  ``assemble_diagonal`` (M), i.e. what ``assemble_model`` does today;
-* ``fused``: ``assemble_node_blocks`` with the quad group's element matrices replaced by
-  ``shell_mitc4_assemble_blocks`` (computed straight into the 6x6 node blocks, no
-  (ne, 24, 24) array); this reproduces the proposed change to ``fem/assembly.py``
-  (``assemble_fused`` below mirrors ``assemble_node_blocks`` line by line).
+  ``assemble_diagonal`` (M): the array path, used for element kinds without a fused kernel;
+* ``fused``: what ``assemble_model`` does for quads: the element matrices computed by
+  ``shell_mitc4_assemble_blocks`` straight into the 6x6 node blocks (no (ne, 24, 24) array),
+  timed stage by stage with the functions ``assemble_node_blocks`` is made of
+  (``hullvib.assembly.block_pattern``, ``fill_blocks``, ``blocks_to_csr``).
 
 The mesh is a distorted, slightly warped plate (random in-plane node perturbation of
 10 % of the spacing h, out-of-plane 0.02 h), so every element is a
