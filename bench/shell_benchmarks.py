@@ -1,4 +1,4 @@
-"""Shell benchmarks of issue 3: computed vs reference values, with mesh convergence.
+"""Shell benchmarks: computed vs published reference values, with mesh convergence.
 
 Runs every benchmark and prints Markdown tables; ``--write-docs`` replaces the part of
 docs/elements.md between ``<!-- benchmarks:begin -->`` and ``<!-- benchmarks:end -->``.

@@ -1,4 +1,9 @@
-"""Mesh convergence of the hull's first 10 frequencies (issue 5), slow: run with `pytest -m slow`."""
+"""Mesh convergence of the hull's first 10 frequencies, slow: run with `pytest -m slow`.
+
+A cross-check of the code against itself (coarser meshes against the default one): the hull has
+no closed form. The independent references of the hull's frequencies are the paper's values in
+tests/test_tracked_hull.py; those of the shell element are the plate and shell benchmarks.
+"""
 
 from __future__ import annotations
 
