@@ -338,36 +338,43 @@ def travel_statistics(time, deflection, names, *, jounce_limit, rebound_limit, s
     }
 
 
-def probe_peaks(time, accel_dict: dict, cutoff_hz: float = 30.0, *, order: int = 4, skip: float = 0.0) -> dict:
+def probe_peaks(time, accel_dict: dict, cutoff_hz: float = 30.0, *, order: int = 4, skip: float = 0.0,
+                skip_end: float = 0.0) -> dict:
     """Raw and low-passed peaks and r.m.s. of probe accelerations.
 
     The low pass is :func:`hullvib.post.filters.lowpass` (zero-phase Butterworth of
     ``order`` run forward and backward, gain 1/2 at ``cutoff_hz``), applied to the whole
-    record; peaks and r.m.s. are then taken over ``t >= time[0] + skip`` (``skip`` s
-    leaves out start-up and filter-edge transients).
+    record; peaks and r.m.s. are then taken over ``time[0] + skip <= t <= time[-1] -
+    skip_end``.  ``skip`` leaves out start-up transients; both leave out the edges of
+    the forward-backward filter, whose start-up transients last about ``2 / cutoff_hz``
+    at each end of the record (the signal's continuation assumed there is not the real one).
 
     Returns
     -------
     dict
-        ``cutoff_hz``, ``order``, ``skip`` and ``probes``: name -> ``peak`` (max |a|,
+        ``cutoff_hz``, ``order``, ``skip``, ``skip_end`` and ``probes``: name -> ``peak`` (max |a|,
         m/s^2), ``peak_g`` (in g = 9.80665 m/s^2), ``peak_time`` (s), ``rms``, and
         the same of the low-passed signal: ``filtered_peak``, ``filtered_peak_g``,
         ``filtered_peak_time``, ``filtered_rms``.
     """
     t, dt, acc = _histories(time, accel_dict, "acceleration")
     i0 = _first_index(skip, dt, t.size)
+    i1 = t.size - _first_index(skip_end, dt, t.size)
+    if i1 <= i0:
+        raise ValueError(f"skip = {skip} s and skip_end = {skip_end} s leave no samples of the record")
     probes = {}
     for name, a in acc.items():
         out = {}
         for prefix, x in (("", a), ("filtered_", lowpass(a, dt, cutoff_hz, order))):
-            x = x[i0:]
+            x = x[i0:i1]
             k = int(np.argmax(np.abs(x)))
             out[prefix + "peak"] = float(abs(x[k]))
             out[prefix + "peak_g"] = float(abs(x[k]) / STANDARD_GRAVITY)
             out[prefix + "peak_time"] = float(t[i0 + k])
             out[prefix + "rms"] = float(np.sqrt(np.mean(x * x)))
         probes[name] = out
-    return {"cutoff_hz": float(cutoff_hz), "order": int(order), "skip": float(skip), "probes": probes}
+    return {"cutoff_hz": float(cutoff_hz), "order": int(order), "skip": float(skip), "skip_end": float(skip_end),
+            "probes": probes}
 
 
 def crew_station_metrics(time, floor_accel_dict: dict, *, m: float = SEAT_MASS, k: float = SEAT_STIFFNESS,
