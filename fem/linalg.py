@@ -2,6 +2,12 @@
 
 Backends
 --------
+``cholespy``
+    CHOLMOD's supernodal Cholesky ``P A P^T = L L^T`` through the cholespy wheel, for positive
+    definite matrices only (``K``, ``K_eff`` of Newmark, ``K - sigma M`` with ``sigma`` below the
+    spectrum). ``"auto"`` tries it first; a matrix that is not positive definite, or numerically
+    singular, goes to the next backend. Its inertia is known without pivots: a Cholesky factor
+    exists only when no eigenvalue is negative.
 ``superlu``
     :func:`scipy.sparse.linalg.splu` in SuperLU's symmetric mode (``SymmetricMode=True``,
     ``diag_pivot_thresh=0``, ordering ``MMD_AT_PLUS_A``), so that the factorisation is
@@ -57,9 +63,20 @@ class _LazyModule:
 import importlib.util as _ilu  # noqa: E402
 
 _pypardiso = _LazyModule("pypardiso") if _ilu.find_spec("pypardiso") is not None else None
+_cholespy = _LazyModule("cholespy") if _ilu.find_spec("cholespy") is not None else None
 
-#: order in which ``solver="auto"`` picks a backend (fastest first)
-AUTO_ORDER = ("cholmod", "superlu", "pardiso")
+#: order in which ``solver="auto"`` picks a backend (fastest first); the Cholesky-only backends
+#: (:data:`POSITIVE_DEFINITE_ONLY`) are tried first and give way to the next one when the matrix
+#: is not positive definite
+AUTO_ORDER = ("cholespy", "cholmod", "superlu", "pardiso")
+
+#: backends that factorise positive definite matrices only
+POSITIVE_DEFINITE_ONLY = ("cholespy",)
+
+#: a Cholesky factor is refused (next backend) when the smallest eigenvalue of the Jacobi-scaled
+#: matrix ``D^-1/2 A D^-1/2`` is estimated below this: the pivot-ratio singularity test of the
+#: other backends cannot be made on a factor whose pivots are hidden
+_CHOLESKY_MIN_SCALED_EIGENVALUE = 1e-10
 
 #: matrices up to this size fall back to a dense eigenvalue count when the sparse
 #: factorisation cannot give the inertia (off-diagonal pivoting happened)
@@ -71,6 +88,8 @@ _SINGULAR_PIVOT_RATIO = 1e-10
 def available_solvers() -> list[str]:
     """Names of the factorisation backends that import on this machine, in "auto" preference order."""
     names = ["superlu"]
+    if _cholespy is not None:
+        names.append("cholespy")
     if _cholmod is not None:
         names.append("cholmod")
     if _pypardiso is not None:
@@ -78,15 +97,28 @@ def available_solvers() -> list[str]:
     return sorted(names, key=AUTO_ORDER.index)
 
 
-def _pick_solver(solver: str) -> str:
+def _pick_solver(solver: str, positive_definite: bool | None = None) -> str:
+    return _candidates(solver, positive_definite)[0]
+
+
+def _candidates(solver: str, positive_definite: bool | None = None) -> list[str]:
+    """Backends to try in turn.
+
+    ``"auto"``: the installed positive-definite-only backends (skipped when ``positive_definite``
+    is False), then the first installed general one of AUTO_ORDER. A named positive-definite-only
+    backend is followed by SuperLU, for a matrix that turns out not to be positive definite.
+    """
     avail = available_solvers()
     if solver == "auto":
-        return next(name for name in AUTO_ORDER if name in avail)
-    if solver not in ("superlu", "cholmod", "pardiso"):
-        raise ValueError(f"unknown solver {solver!r}; choose one of 'auto', 'superlu', 'cholmod', 'pardiso'")
+        names = [] if positive_definite is False else [n for n in AUTO_ORDER if n in avail and n in POSITIVE_DEFINITE_ONLY]
+        names.append(next(n for n in AUTO_ORDER if n in avail and n not in POSITIVE_DEFINITE_ONLY))
+        return names
+    if solver not in AUTO_ORDER:
+        choices = ", ".join(repr(name) for name in ("auto",) + AUTO_ORDER)
+        raise ValueError(f"unknown solver {solver!r}; choose one of {choices}")
     if solver not in avail:
         raise ValueError(f"solver {solver!r} is not installed; available: {', '.join(avail)}")
-    return solver
+    return [solver, "superlu"] if solver in POSITIVE_DEFINITE_ONLY else [solver]
 
 
 class Factorization(abc.ABC):
@@ -95,7 +127,7 @@ class Factorization(abc.ABC):
     Attributes
     ----------
     name : str
-        Backend name (``"superlu"``, ``"cholmod"``, ``"pardiso"``).
+        Backend name (``"cholespy"``, ``"superlu"``, ``"cholmod"``, ``"pardiso"``).
     n : int
         Matrix size.
     seconds : float
@@ -206,6 +238,89 @@ class _CholmodFactorization(Factorization):  # pragma: no cover - optional backe
         return ratios
 
 
+class _NotPositiveDefinite(Exception):
+    """A Cholesky-only backend met a non-positive pivot or a numerically singular matrix."""
+
+
+class _CholespyFactorization(Factorization):
+    """CHOLMOD supernodal ``L L^T`` (cholespy): positive definite matrices only.
+
+    cholespy reads the lower triangle. It does not expose the factor, so singularity is judged
+    from the smallest eigenvalue of the Jacobi-scaled matrix ``S = D^-1/2 A D^-1/2``: every pivot
+    ratio ``d_j / A_jj`` of an ``L D L^T`` of ``A`` is a diagonal entry of a Schur complement of
+    ``S`` and so at least ``lambda_min(S)`` (eigenvalue interlacing), and the Rayleigh quotient
+    after two inverse iterations bounds ``lambda_min(S)`` from above. A bound below
+    ``_CHOLESKY_MIN_SCALED_EIGENVALUE`` hands the matrix to a backend that can name the DOFs.
+    """
+
+    name = "cholespy"
+
+    def __init__(self, A: sp.csc_matrix, check_singular: bool):
+        super().__init__(A.shape[0])
+        diag = A.diagonal()
+        if not np.all(diag > 0.0):
+            raise _NotPositiveDefinite("non-positive diagonal entry")
+        lower = sp.tril(A, format="csc")
+        lower.sort_indices()
+        try:
+            with _quiet_stderr():  # CHOLMOD prints a warning before raising on a negative pivot
+                self._solver = _cholespy.CholeskySolverD(
+                    self.n, lower.indptr.astype(np.int32), lower.indices.astype(np.int32),
+                    np.ascontiguousarray(lower.data, dtype=float), _cholespy.MatrixType.CSC)
+        except ValueError as exc:  # "Matrix is not positive definite!"
+            raise _NotPositiveDefinite(str(exc)) from None
+        if check_singular and self._scaled_min_eigenvalue_bound(diag) < _CHOLESKY_MIN_SCALED_EIGENVALUE:
+            raise _NotPositiveDefinite("numerically singular")
+
+    def _scaled_min_eigenvalue_bound(self, diag: np.ndarray) -> float:
+        """Upper bound on lambda_min(D^-1/2 A D^-1/2): Rayleigh quotient after two inverse iterations."""
+        s = np.sqrt(diag)
+        u = np.random.default_rng(0).uniform(-1.0, 1.0, self.n)
+        # S^-1 u = D^1/2 A^-1 D^1/2 u
+        u1 = s * self.solve(s * u)
+        u2 = s * self.solve(s * (u1 / np.linalg.norm(u1)))
+        u1 = u1 / np.linalg.norm(u1)
+        if not np.all(np.isfinite(u2)):
+            return 0.0
+        # Rayleigh quotient of u2: u2^T S u2 / u2^T u2 = u2^T u1 / u2^T u2 (S u2 = u1)
+        return float(np.dot(u2, u1) / np.dot(u2, u2))
+
+    def solve(self, b):
+        b = np.ascontiguousarray(b, dtype=float)
+        x = np.empty_like(b)
+        self._solver.solve(b, x)
+        return x
+
+    def negative_pivot_count(self):
+        return 0  # a Cholesky factor exists only for a positive definite matrix
+
+
+class _quiet_stderr:
+    """Silence C-level writes to file descriptor 2 (CHOLMOD's warnings) for the enclosed block."""
+
+    def __enter__(self):
+        import os
+        import sys
+
+        try:
+            sys.stderr.flush()
+            self._saved = os.dup(2)
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, 2)
+            os.close(devnull)
+        except OSError:
+            self._saved = None
+        return self
+
+    def __exit__(self, *exc):
+        import os
+
+        if self._saved is not None:
+            os.dup2(self._saved, 2)
+            os.close(self._saved)
+        return False
+
+
 class _PivotPerturbed(Exception):
     """PARDISO perturbed some pivots: its factor is not exact."""
 
@@ -241,21 +356,27 @@ class _PardisoFactorization(Factorization):  # pragma: no cover - optional backe
         return self._neg
 
 
-def factorize(A, solver: str = "auto", symmetric: bool = True, check_singular: bool = True) -> Factorization:
+def factorize(A, solver: str = "auto", symmetric: bool = True, check_singular: bool = True,
+              positive_definite: bool | None = None) -> Factorization:
     """Factorise a sparse matrix with the chosen backend.
 
     Parameters
     ----------
     A : (n, n) sparse
         Symmetric (possibly indefinite, e.g. ``K - sigma M``) unless ``symmetric=False``.
-    solver : {"auto", "superlu", "cholmod", "pardiso"}
-        ``"auto"`` takes CHOLMOD if installed, else SuperLU (PARDISO only on request: measured
-        here, its per-solve cost for one right-hand side is no better than SuperLU's on 2 cores).
+    solver : {"auto", "cholespy", "superlu", "cholmod", "pardiso"}
+        ``"auto"`` tries the Cholesky-only cholespy first (if installed), then CHOLMOD if
+        installed, else SuperLU (PARDISO only on request: measured here, its per-solve cost for
+        one right-hand side is no better than SuperLU's on 2 cores). ``"cholespy"`` falls back to
+        SuperLU for a matrix that is not positive definite.
     symmetric : bool
         Use a symmetric factorisation (needed for the inertia). ``False`` forces a general SuperLU.
     check_singular : bool
         Raise :class:`ModelError` when a pivot is (numerically) zero, i.e. ``|d_j| < 1e-10 |A_jj|``;
         switch off for shifted matrices whose shift may lie close to an eigenvalue.
+    positive_definite : bool, optional
+        What the caller knows of ``A``: False (indefinite, e.g. a Sturm count above the lowest
+        eigenvalue) makes ``"auto"`` skip the Cholesky-only backends; None or True tries them.
 
     Raises
     ------
@@ -265,21 +386,18 @@ def factorize(A, solver: str = "auto", symmetric: bool = True, check_singular: b
     A = sp.csc_matrix(A, dtype=float)
     if A.shape[0] != A.shape[1]:
         raise ValueError(f"matrix must be square, got shape {A.shape}")
-    name = _pick_solver(solver) if symmetric else "superlu"
+    names = _candidates(solver, positive_definite) if symmetric else ["superlu"]
     t0 = time.perf_counter()
     try:
-        if name == "superlu":
-            fact = _SuperLUFactorization(A, symmetric)
-        elif name == "cholmod":
+        fact = None
+        for name in names[:-1]:  # Cholesky-only backends: give way when A is not positive definite
             try:
-                fact = _CholmodFactorization(A)
-            except _cholmod.CholmodError:  # zero pivot in LDL^T (needs pivoting, or singular): SuperLU decides
-                fact = _SuperLUFactorization(A, symmetric)
-        else:
-            try:
-                fact = _PardisoFactorization(A)
-            except _PivotPerturbed:
-                fact = _SuperLUFactorization(A, symmetric)
+                fact = _CholespyFactorization(A, check_singular)
+                break
+            except _NotPositiveDefinite:
+                continue
+        if fact is None:
+            fact = _general_factorization(A, names[-1], symmetric)
     except RuntimeError as exc:  # SuperLU: "Factor is exactly singular"
         if "singular" not in str(exc).lower():
             raise
@@ -292,6 +410,20 @@ def factorize(A, solver: str = "auto", symmetric: bool = True, check_singular: b
             if bad.size:
                 raise ModelError(_singular_message(bad))
     return fact
+
+
+def _general_factorization(A: sp.csc_matrix, name: str, symmetric: bool) -> Factorization:
+    if name == "superlu":
+        return _SuperLUFactorization(A, symmetric)
+    if name == "cholmod":
+        try:
+            return _CholmodFactorization(A)
+        except _cholmod.CholmodError:  # zero pivot in LDL^T (needs pivoting, or singular): SuperLU decides
+            return _SuperLUFactorization(A, symmetric)
+    try:
+        return _PardisoFactorization(A)
+    except _PivotPerturbed:
+        return _SuperLUFactorization(A, symmetric)
 
 
 def _singular_message(dofs: np.ndarray) -> str:
@@ -359,12 +491,14 @@ def negative_eigenvalue_count(A, solver: str = "auto") -> int:
         The matrix is exactly singular or the inertia cannot be obtained.
     """
     A = sp.csc_matrix(A, dtype=float)
+    if solver == "cholespy":  # Cholesky only: it tells "no negative eigenvalue" or gives way to SuperLU
+        solver = "auto"
     if solver == "auto":
         # measured: SuperLU's LDL^T of an indefinite matrix beats CHOLMOD's simplicial one up to
         # ~150k DOFs; beyond, SuperLU's MMD fill runs out of memory (1M shell DOFs) where CHOLMOD fits
         solver = "cholmod" if _cholmod is not None and A.shape[0] > 300_000 else "superlu"
     try:
-        fact = factorize(A, solver=solver, symmetric=True, check_singular=False)
+        fact = factorize(A, solver=solver, symmetric=True, check_singular=False, positive_definite=False)
         count = fact.negative_pivot_count()
     except ModelError as exc:
         raise np.linalg.LinAlgError(f"inertia of a singular matrix: {exc}") from None
@@ -386,6 +520,7 @@ def negative_eigenvalue_count(A, solver: str = "auto") -> int:
 
 __all__ = [
     "AUTO_ORDER",
+    "POSITIVE_DEFINITE_ONLY",
     "Factorization",
     "available_solvers",
     "factorize",

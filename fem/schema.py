@@ -36,9 +36,9 @@ ANALYSIS_TYPES = ("static", "modal", "transient")
 MODAL_METHODS = ("arpack", "subspace")
 TRANSIENT_METHODS = ("direct", "modal")
 #: factorisation backends of hullvib.linalg ("auto" picks the first installed of AUTO_ORDER)
-SOLVER_NAMES = ("auto", "superlu", "cholmod", "pardiso")
+SOLVER_NAMES = ("auto", "cholespy", "superlu", "cholmod", "pardiso")
 #: Python module each optional backend needs (hullvib.linalg imports the same ones)
-SOLVER_MODULES = {"cholmod": "sksparse", "pardiso": "pypardiso"}
+SOLVER_MODULES = {"cholespy": "cholespy", "cholmod": "sksparse", "pardiso": "pypardiso"}
 OBSTACLE_PROFILES = ("sine", "haversine", "trapezoid")
 TERRAIN_PROFILES = ("flat",) + OBSTACLE_PROFILES + ("table",)
 #: keys that describe one obstacle; when any is given the profile defaults to "haversine"

@@ -150,3 +150,100 @@ def test_block_right_hand_sides(solver, module):
     X = factorize(A, solver=solver).solve(B)
     assert X.shape == B.shape
     np.testing.assert_allclose(X, spla.spsolve(A, B), rtol=1e-10, atol=1e-12)
+
+
+# ------------------------------------------------------------------ cholespy and the "auto" fallback
+def stiff_soft_chain(n=40, seed=5):
+    """Grounded spring chain, positive definite, with springs spread over three decades (stiff
+    parts on soft ones): cond(A) ~ 1e5, so backward-stable solves agree to ~1e-11."""
+    rng = np.random.default_rng(seed)
+    k = 10.0 ** rng.uniform(0.0, 3.0, n)
+    main = np.zeros(n)
+    main[:-1] += k[1:]
+    main[1:] += k[1:]
+    main[0] += k[0]
+    return sp.diags([-k[1:], main, -k[1:]], [-1, 0, 1]).tocsc()
+
+
+@pytest.mark.parametrize("name", ["cholespy", "cholmod", "pardiso"])
+def test_every_installed_backend_matches_superlu_and_dense_inertia(name):
+    # reference: SuperLU's solution (and numpy's dense LAPACK solve), dense eigvalsh for the inertia
+    if name not in available_solvers():
+        pytest.skip(f"optional backend {name} is not installed")
+    A = stiff_soft_chain()
+    rng = np.random.default_rng(2)
+    B = rng.normal(size=(A.shape[0], 3))
+    X = factorize(A, solver=name).solve(B)
+    X_slu = factorize(A, solver="superlu").solve(B)
+    # both are backward stable: they agree to cond(A) * eps, below 1e-10 here
+    cond = np.linalg.cond(A.toarray())
+    assert cond * np.finfo(float).eps < 1e-10
+    np.testing.assert_allclose(X, X_slu, rtol=1e-10, atol=1e-10 * np.abs(X_slu).max())
+    np.testing.assert_allclose(X, np.linalg.solve(A.toarray(), B), rtol=1e-10, atol=1e-10 * np.abs(X_slu).max())
+    # indefinite model: K - sigma M between two eigenvalues; a Cholesky-only backend gives way to SuperLU
+    K, M = spring_chain(30, seed=4)
+    lam = sla.eigh(K.toarray(), M.toarray(), eigvals_only=True)
+    A = (K - 0.5 * (lam[6] + lam[7]) * M).tocsc()
+    b = rng.normal(size=30)
+    f = factorize(A, solver=name, check_singular=False)
+    np.testing.assert_allclose(f.solve(b), factorize(A, solver="superlu", check_singular=False).solve(b),
+                               rtol=1e-10, atol=1e-12)
+    assert negative_eigenvalue_count(A, solver=name) == negative_eigenvalue_count(A, solver="superlu") == 7
+    assert dense_negative_count(A) == 7
+
+
+def test_cholespy_positive_definite_factor_has_no_negative_pivot():
+    pytest.importorskip("cholespy")
+    K, M = spring_chain(30, seed=4)
+    lam = sla.eigh(K.toarray(), M.toarray(), eigvals_only=True)
+    A = (K - 0.5 * lam[0] * M).tocsc()  # shift below the spectrum: positive definite
+    f = factorize(A, solver="auto")
+    assert f.name == "cholespy"
+    assert f.negative_pivot_count() == 0 == dense_negative_count(A)
+    b = np.linspace(-1.0, 2.0, 30)
+    np.testing.assert_allclose(f.solve(b), np.linalg.solve(A.toarray(), b), rtol=1e-10)
+
+
+def test_cholespy_hands_numerically_singular_matrix_to_superlu():
+    # a floating chain plus 1e-14 of its diagonal is positive definite in exact arithmetic, so
+    # Cholesky may succeed, but its pivot ratio (~1e-14 / n) is below the 1e-10 singularity limit
+    pytest.importorskip("cholespy")
+    K, _ = spring_chain(12, fixed=False, seed=6)
+    A = (K + sp.diags(1e-14 * K.diagonal())).tocsc()
+    with pytest.raises(ModelError, match=r"DOF index \d+"):
+        factorize(A, solver="auto")
+    with pytest.raises(ModelError, match=r"DOF index \d+"):
+        factorize(A, solver="cholespy")
+
+
+def test_positive_definite_false_skips_cholesky_only_backends():
+    A = stiff_soft_chain(10)
+    assert factorize(A, solver="auto", positive_definite=False).name != "cholespy"
+
+
+@pytest.fixture
+def linalg_without_cholespy(monkeypatch):
+    """hullvib.linalg re-imported as on a machine where the cholespy package is absent."""
+    import importlib
+    import importlib.util
+
+    import hullvib.linalg as linalg
+
+    real_find_spec = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a, **k: None if name == "cholespy" else real_find_spec(name, *a, **k))
+    yield importlib.reload(linalg)
+    monkeypatch.undo()
+    importlib.reload(linalg)
+
+
+def test_auto_falls_back_when_cholespy_is_absent(linalg_without_cholespy):
+    linalg = linalg_without_cholespy
+    assert "cholespy" not in linalg.available_solvers()
+    A = stiff_soft_chain(20)
+    f = linalg.factorize(A, solver="auto")
+    assert f.name in ("superlu", "cholmod")
+    b = np.arange(20.0)
+    np.testing.assert_allclose(f.solve(b), np.linalg.solve(A.toarray(), b), rtol=1e-10)
+    with pytest.raises(ValueError, match="not installed"):
+        linalg.factorize(A, solver="cholespy")
