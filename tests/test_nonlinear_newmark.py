@@ -33,9 +33,10 @@ def chain_system(law, damper=None):
     return NonlinearSystem(els, D_f=one, D_p=minus, Dd_f=one if damper else None, Dd_p=minus if damper else None)
 
 
-@pytest.mark.parametrize("solver", ["auto", "superlu"])
+@pytest.mark.parametrize("solver, newton_space", [("auto", "full"), ("superlu", "full"), ("superlu", "condensed"),
+                                                  ("auto", "condensed")])
 @pytest.mark.parametrize("newton", ["full", "modified"])
-def test_linear_law_reproduces_newmark_direct(solver, newton):
+def test_linear_law_reproduces_newmark_direct(solver, newton_space, newton):
     opt = NewmarkOptions(dt=1e-3, duration=1.0, beta=0.3025, gamma=0.6)
     system = chain_system(make_spring_law({"type": "linear", "k": K0}), make_damper_law({"type": "linear", "c": C0}))
     e0 = sp.csr_matrix(([1.0], ([0], [0])), shape=(3, 3))
@@ -43,11 +44,13 @@ def test_linear_law_reproduces_newmark_direct(solver, newton):
                          K_fp=sp.csr_matrix([[-K0], [0], [0]]), C_fp=sp.csr_matrix([[-C0], [0], [0]]),
                          output_matrix=sp.identity(3))
     res = newmark_nonlinear(K_LIN, M, C_LIN, opt, system, force=F_EXT, prescribed=base_motion,
-                            output_matrix=sp.identity(3), solver=solver, newton=newton)
+                            output_matrix=sp.identity(3), solver=solver, newton=newton, newton_space=newton_space)
     for q in "uva":
         err = np.abs(res.outputs[q] - ref.outputs[q]).max() / np.abs(ref.outputs[q]).max()
         assert err < 1e-9, (q, err)
-    assert res.info["iterations_max"] == 2  # linear: one correction + one that confirms
+    # linear: full Newton needs one correction + one that confirms; the condensed residual is
+    # in the element deflections, exactly zero after the one correction
+    assert res.info["iterations_max"] == (2 if newton_space == "full" else 1)
 
 
 def hardening_system():

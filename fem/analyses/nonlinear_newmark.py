@@ -56,6 +56,7 @@ from hullvib.errors import InputError, ModelError
 from . import newmark_core as core
 from .newmark_core import NewmarkOptions, TransientResult
 from .newmark_stability import check_stability
+from .condensed_newton import CondensedNewtonStep
 from .newton_steps import DenseNewtonStep, NewtonSettings, SparseNewtonStep
 from .nonlinear_static import static_equilibrium
 from .nonlinear_system import DENSE_LIMIT, NonlinearSystem, use_dense
@@ -66,7 +67,8 @@ __all__ = ["newmark_nonlinear", "NonlinearSystem", "static_equilibrium", "DENSE_
 def newmark_nonlinear(K, M, C, options: NewmarkOptions, system: NonlinearSystem, *, force=None, prescribed=None,
                       K_fp=None, C_fp=None, M_fp=None, output_matrix=None, output_matrix_p=None, u0=None, v0=None,
                       tol_force: float = 1e-8, tol_disp: float = 1e-10, max_iter: int = 30, newton: str = "full",
-                      solver: str = "auto", progress=None, refactor_after: int = 4) -> TransientResult:
+                      solver: str = "auto", progress=None, refactor_after: int = 4, newton_space: str = "auto",
+                      basis=None) -> TransientResult:
     """Newmark-beta with Newton-Raphson on nonlinear springs/dampers (see the module docstring).
 
     Parameters
@@ -84,6 +86,16 @@ def newmark_nonlinear(K, M, C, options: NewmarkOptions, system: NonlinearSystem,
         :func:`hullvib.linalg.factorize` backend name (sparse Python loop).
     refactor_after : int
         Modified Newton: iterations after which the tangent is refreshed (see above).
+    newton_space : {"auto", "condensed", "full"}
+        ``"condensed"``: the linear part ``K + c0 M + c1 C`` factorised once and Newton on the
+        nonlinear elements' deflections only (:mod:`hullvib.analyses.condensed_newton`; exact,
+        and no refactorisation of the structure); ``"full"``: Newton on all DOFs (dense compiled
+        kernel or sparse). ``"auto"``: full for ``nf <= DENSE_LIMIT`` (or ``solver = "dense"``),
+        condensed above.
+    basis : (nf, r) ndarray, optional
+        Integrate in reduced coordinates ``u_f = basis q`` (a Craig-Bampton basis, M-orthonormal):
+        ``K, M, C`` and the operators are projected, loads and support coupling projected once,
+        probes and fields recovered from ``q``; always on the condensed path.
 
     Returns
     -------
@@ -103,6 +115,9 @@ def newmark_nonlinear(K, M, C, options: NewmarkOptions, system: NonlinearSystem,
         raise InputError(f"newton must be 'full' or 'modified', got {newton!r}", key="analysis.newton")
     if not (max_iter >= 1):
         raise InputError(f"max_iter must be >= 1, got {max_iter!r}", key="analysis.max_iterations")
+    if newton_space not in ("auto", "condensed", "full"):
+        raise InputError(f"newton_space must be 'auto', 'condensed' or 'full', got {newton_space!r}",
+                         key="analysis.newton_space")
     K = core.as_sparse(K, None, "K")
     nf = K.shape[0]
     M = core.as_sparse(M, (nf, nf), "M")
@@ -117,6 +132,9 @@ def newmark_nonlinear(K, M, C, options: NewmarkOptions, system: NonlinearSystem,
     els = sysc.elements
     ns, nd = els.n_springs, els.n_dampers
 
+    if basis is not None:
+        return _reduced_run(K, M, C, options, sysc, problem, np.asarray(basis, dtype=float), progress=progress,
+                            tol_disp=tol_disp, max_iter=max_iter)
     # consistent initial acceleration
     u, v = problem.u0, problem.v0
     Df, Ddf = sysc.D_f, sysc.Dd_f
@@ -130,27 +148,79 @@ def newmark_nonlinear(K, M, C, options: NewmarkOptions, system: NonlinearSystem,
     ext0 = problem.external_rows(0, 1)[0]
     rhs0 = ext0 - K @ u - C @ v - Df.T @ F0 - Ddf.T @ Fd0
     a = core.solve_mass(M, rhs0, "auto" if solver == "dense" else solver)
-
     dt, beta, gamma = float(options.dt), float(options.beta), float(options.gamma)
     coef = np.array(core.newmark_coefficients(dt, beta, gamma))
-    refs = [max(np.linalg.norm(ext0), np.linalg.norm(M @ a), np.linalg.norm(rhs0 - ext0)), np.linalg.norm(u)]
-    settings = NewtonSettings(tol_force, tol_disp, max_iter, newton, refactor_after, problem.nsteps, refs)
-    if use_dense(nf, solver):
-        step = DenseNewtonStep(K, M, C, sysc, problem, settings)
+    condensed = newton_space == "condensed" or (newton_space == "auto" and not use_dense(nf, solver))
+    if condensed:
+        step = CondensedNewtonStep(K, M, C, sysc, problem, coef, solver="auto" if solver == "dense" else solver,
+                                   tol_disp=tol_disp, max_iter=max_iter, every=options.output_every)
+        step.start(u, v, F0, Fd0, dp0, dvp0)
+        settings = None
     else:
-        step = SparseNewtonStep(K, M, C, sysc, problem, settings, coef, solver)
+        refs = [max(np.linalg.norm(ext0), np.linalg.norm(M @ a), np.linalg.norm(rhs0 - ext0)), np.linalg.norm(u)]
+        settings = NewtonSettings(tol_force, tol_disp, max_iter, newton, refactor_after, problem.nsteps, refs)
+        if use_dense(nf, solver):
+            step = DenseNewtonStep(K, M, C, sysc, problem, settings)
+        else:
+            step = SparseNewtonStep(K, M, C, sysc, problem, settings, coef, solver)
     state = core.NewmarkState(u, v, a, coef)
     recorder = core.OutputRecorder(problem, nf, problem.B)
     recorder.record_initial(u, v, a)
     loop_seconds = core.integrate(problem, step, state, recorder, progress)
-
-    it = settings.iters[1:]
     info = dict(
-        method="newmark_nonlinear", newton=newton, nsteps=problem.nsteps, dt=dt, beta=beta, gamma=gamma, nfree=nf,
+        method="newmark_nonlinear", newton=newton if settings is not None else "full (condensed)",
+        nsteps=problem.nsteps, dt=dt, beta=beta, gamma=gamma, nfree=nf,
         nprescribed=npres, nrec=problem.nrec, n_springs=ns, n_dampers=nd, loop_seconds=loop_seconds,
         solver=step.info()["solver"], force_kind=problem.loads.kind, tol_force=tol_force, tol_disp=tol_disp,
-        iterations_mean=float(it.mean()) if it.size else 0.0, iterations_max=int(it.max()) if it.size else 0,
-        iterations=settings.iters, residual_history=[float(x) for x in settings.hist_best if np.isfinite(x)],
-        residual_history_step=settings.best_step,
     )
+    if settings is not None:
+        it = settings.iters[1:]
+        info.update(iterations_mean=float(it.mean()) if it.size else 0.0,
+                    iterations_max=int(it.max()) if it.size else 0, iterations=settings.iters,
+                    residual_history=[float(x) for x in settings.hist_best if np.isfinite(x)],
+                    residual_history_step=settings.best_step)
+    else:
+        info.update(step.info())
+        info["element_histories"] = step.element_histories()
+    return core.transient_result(recorder, loop_seconds, info)
+
+
+def _reduced_run(K, M, C, options, sysc: NonlinearSystem, problem, T, *, progress, tol_disp, max_iter):
+    """The condensed path in the coordinates ``q`` of ``u_f = T q`` (see :func:`newmark_nonlinear`)."""
+    nf, r = T.shape
+    if nf != K.shape[0]:
+        raise InputError(f"basis has {nf} rows, expected {K.shape[0]}", key="analysis.method")
+    Kr, Mr, Cr = (np.asarray(T.T @ (A @ T)) for A in (K, M, C))
+    Er = NonlinearSystem(sysc.elements, sp.csr_matrix(sysc.D_f @ T), sysc.D_p,
+                         sp.csr_matrix(sysc.Dd_f @ T), sysc.Dd_p).checked(r, problem.npres)
+    problem.project_on(T)
+    els = sysc.elements
+    ns, nd = els.n_springs, els.n_dampers
+    # reduced initial state: the M-orthogonal projection of the full one
+    q = np.linalg.solve(Mr, T.T @ (M @ problem.u0))
+    qd = np.linalg.solve(Mr, T.T @ (M @ problem.v0))
+    dp0 = problem.prescribed_rows(sysc.D_p, 0, 0, 1, ns)[0]
+    dvp0 = problem.prescribed_rows(sysc.Dd_p, 1, 0, 1, nd)[0]
+    try:
+        F0, _ = els.spring_forces(Er.D_f @ q + dp0)
+    except SpringOutOfRange as exc:
+        raise ModelError(f"initial state: {exc}") from None
+    Fd0, _ = els.damper_forces(Er.Dd_f @ qd + dvp0)
+    ext0 = problem.external_rows(0, 1)[0]
+    qdd = np.linalg.solve(Mr, ext0 - Kr @ q - Cr @ qd - Er.D_f.T @ F0 - Er.Dd_f.T @ Fd0)
+    dt, beta, gamma = float(options.dt), float(options.beta), float(options.gamma)
+    coef = np.array(core.newmark_coefficients(dt, beta, gamma))
+    step = CondensedNewtonStep(Kr, Mr, Cr, Er, problem, coef, tol_disp=tol_disp, max_iter=max_iter,
+                               every=options.output_every)
+    step.start(q, qd, F0, Fd0, dp0, dvp0)
+    state = core.NewmarkState(q, qd, qdd, coef)
+    B_state = None if problem.B is None else np.asarray(problem.B @ T)
+    recorder = core.OutputRecorder(problem, r, B_state, to_field=lambda x: T @ x)
+    recorder.record_initial(q, qd, qdd)
+    loop_seconds = core.integrate(problem, step, state, recorder, progress)
+    info = dict(method="newmark_nonlinear", newton="full (condensed, reduced)", nsteps=problem.nsteps, dt=dt,
+                beta=beta, gamma=gamma, nfree=nf, reduced_size=r, nprescribed=problem.npres, nrec=problem.nrec,
+                n_springs=ns, n_dampers=nd, loop_seconds=loop_seconds, tol_disp=tol_disp, **step.info())
+    info["solver"] = "condensed (reduced basis)"
+    info["element_histories"] = step.element_histories()
     return core.transient_result(recorder, loop_seconds, info)
