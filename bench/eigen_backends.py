@@ -90,8 +90,9 @@ def main(argv=None):
               f"{'numpy MB':>9} {'iters':>5} {'facts':>5} {'sturm':>5} {'sturm s':>7}")
     print(header)
     for ndof in args.sizes:
+        by_solver = {}
         for solver in solvers:
-            res = {}
+            res = by_solver[solver] = {}
             for method in ("arpack", "subspace"):
                 out = subprocess.run([sys.executable, __file__, "--case", str(ndof), solver, method],
                                      capture_output=True, text=True, check=True)
@@ -108,6 +109,15 @@ def main(argv=None):
             print(f"{'':>8} subspace/ARPACK time ratio {ratio:.2f}; max rel eigenvalue difference "
                   f"{np.max(np.abs(ws - wa) / np.abs(wa)):.1e}; mass normalisation error "
                   f"{max(res['arpack']['mass_norm_err'], res['subspace']['mass_norm_err']):.1e}")
+        ref = by_solver["superlu"]
+        for solver, res in by_solver.items():
+            if solver == "superlu":
+                continue
+            for method in ("arpack", "subspace"):
+                w, wr = np.array(res[method]["omega2"]), np.array(ref[method]["omega2"])
+                print(f"{'':>8} {solver}/superlu {method}: time {res[method]['seconds'] / ref[method]['seconds']:.2f}, "
+                      f"peak RSS {res[method]['maxrss_mb'] / ref[method]['maxrss_mb']:.2f}, max rel eigenvalue "
+                      f"difference {np.max(np.abs(w - wr) / np.abs(wr)):.1e}", flush=True)
 
 
 if __name__ == "__main__":

@@ -9,6 +9,7 @@ Usage::
 
     python bench/hull_modal.py                 # default mesh, ~150k DOFs, ~1M DOFs
     python bench/hull_modal.py --sizes default 0.06
+    python bench/hull_modal.py --sizes default --solvers auto cholespy   # time ratio per backend
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CASE_DIR = os.path.join(ROOT, "cases", "tracked_hull")
-SIZES = {"default": None, "150k": 0.06, "1M": 0.022}
+SIZES = {"default": None, "146k": 0.075, "1M": 0.022}
 
 _CHILD = r"""
 import resource, subprocess, sys, time
@@ -38,7 +39,7 @@ sys.stderr.write(r.stderr)
 """
 
 
-def prepare_case(folder: str, size: float | None) -> tuple[str, dict]:
+def prepare_case(folder: str, size: float | None, solver: str | None = None) -> tuple[str, dict]:
     """Write mesh, model.toml and modal.toml into ``folder``; return the modal case path and mesh counts."""
     from hullvib.vehicles.tracked_hull import DEFAULT_SIZE, write_tracked_hull_mesh
 
@@ -53,6 +54,8 @@ def prepare_case(folder: str, size: float | None) -> tuple[str, dict]:
         fh.write(model)
     with open(os.path.join(CASE_DIR, "modal.toml")) as fh:
         modal = fh.read()
+    if solver is not None:  # [analysis] is the last table of modal.toml
+        modal = modal.rstrip("\n") + f"\nsolver = {json.dumps(solver)}\n"
     case = os.path.join(folder, "modal.toml")
     with open(case, "w") as fh:
         fh.write(modal)
@@ -75,13 +78,14 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--sizes", nargs="+", default=list(SIZES),
                    help="labels (default, 150k, 1M) or element sizes in m")
+    p.add_argument("--solvers", nargs="+", default=["auto"], help="analysis.solver values to compare")
     p.add_argument("--json", default=None, help="write the figures to this JSON file")
     args = p.parse_args(argv)
     rows = []
-    for label in args.sizes:
+    for label, solver in [(lab, sol) for lab in args.sizes for sol in args.solvers]:
         size = SIZES[label] if label in SIZES else float(label)
         with tempfile.TemporaryDirectory(prefix="hull_bench_") as tmp:
-            case, info = prepare_case(tmp, size)
+            case, info = prepare_case(tmp, size, None if solver == "auto" else solver)
             r = run_case(case, os.path.join(tmp, "out"))
         s = r["summary"]
         f = s["frequencies_hz"]
@@ -90,14 +94,22 @@ def main(argv=None) -> int:
         row = {"label": label, "size_m": info["size"], "nodes": info["nodes"], "dofs": s["dofs"],
                "free_dofs": s["free_dofs"], "mesh_time_s": info["mesh_time_s"], "wall_s": r["wall_s"],
                "peak_rss_mb": r["peak_rss_mb"], "timings_s": s.get("timings_s", {}), "bounce_hz": bounce,
-               "f1_f25_hz": [f[0], f[-1]], "solver": s.get("solver")}
+               "f1_f25_hz": [f[0], f[-1]], "solver": s.get("solver"), "requested_solver": solver}
         rows.append(row)
         t = row["timings_s"]
-        print(f"{label:>8}: size {row['size_m']:.3f} m, {row['nodes']} nodes, {row['dofs']} DOFs "
+        print(f"{label:>8} [{solver}]: size {row['size_m']:.3f} m, {row['nodes']} nodes, {row['dofs']} DOFs "
               f"({row['free_dofs']} free); mesh {row['mesh_time_s']:.1f} s; run {row['wall_s']:.1f} s wall "
               f"(assembly {t.get('assembly', 0):.1f} s, eigen {t.get('eigen', 0):.1f} s, "
               f"sturm {t.get('sturm_check', 0):.1f} s), peak RSS {row['peak_rss_mb']:.0f} MB; "
               f"bounce {bounce:.4f} Hz, f1..f25 {f[0]:.3f}..{f[-1]:.3f} Hz", flush=True)
+    base = {r["label"]: r for r in rows if r["requested_solver"] == args.solvers[0]}
+    for r in rows:
+        if r["requested_solver"] != args.solvers[0]:
+            b = base[r["label"]]
+            te, tb = r["timings_s"], b["timings_s"]
+            print(f"{r['label']:>8}: {r['requested_solver']} / {args.solvers[0]}: wall {r['wall_s'] / b['wall_s']:.2f}, "
+                  f"eigen {te.get('eigen', 0) / max(tb.get('eigen', 0), 1e-12):.2f}; max rel frequency difference "
+                  f"{max(abs(x / y - 1) for x, y in zip(r['f1_f25_hz'], b['f1_f25_hz'])):.1e} (f1, f25)")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(rows, fh, indent=2)

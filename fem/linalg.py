@@ -97,7 +97,8 @@ def available_solvers() -> list[str]:
     return sorted(names, key=AUTO_ORDER.index)
 
 
-def _pick_solver(solver: str, positive_definite: bool | None = None) -> str:
+def _pick_solver(solver: str, positive_definite: bool | None = False) -> str:
+    """Backend that factorises a matrix of unknown definiteness (the first candidate)."""
     return _candidates(solver, positive_definite)[0]
 
 

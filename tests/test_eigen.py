@@ -236,3 +236,29 @@ def test_subspace_shifting_reduces_iterations():
     np.testing.assert_allclose(w_shifted, w_ref, rtol=1e-8)
     np.testing.assert_allclose(w_fixed, w_ref, rtol=1e-8)
     assert shifted["iterations"] <= fixed["iterations"]
+
+
+# ------------------------------------------------- Cholesky-backed shift-invert, extended-precision RR
+@pytest.mark.parametrize("solver", ["cholespy", "superlu"])
+def test_arpack_precise_matches_lapack_banded_on_3000_dof_problem(solver):
+    # reference: LAPACK's banded solver on M^-1/2 K M^-1/2 (rect_problem_3000_reference)
+    if solver == "cholespy":
+        pytest.importorskip("cholespy")
+    K, M = rect_problem_3000()
+    ref = rect_problem_3000_reference()
+    w, phi = eigen_arpack(K, M, 25, solver=solver, precise=True)
+    np.testing.assert_allclose(w, ref, rtol=1e-11)
+    np.testing.assert_allclose(phi.T @ (M @ phi), np.eye(25), atol=1e-12)
+    assert sturm_check(K, M, w)["ok"]
+
+
+def test_arpack_cholespy_free_free_rigid_body_roots():
+    # default negative shift: K - sigma M is positive definite even with the zero (rigid-body) root;
+    # reference: dense LAPACK eigh
+    pytest.importorskip("cholespy")
+    K = square_laplacian(12, free=True)
+    M = sp.identity(K.shape[0], format="csr")
+    w, _ = eigen_arpack(K, M, 8, solver="cholespy", precise=True)
+    ref = sla.eigh(K.toarray(), M.toarray(), eigvals_only=True)[:8]
+    scale = ref[-1]
+    np.testing.assert_allclose(w, ref, rtol=1e-10, atol=1e-10 * scale)

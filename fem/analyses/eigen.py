@@ -31,7 +31,7 @@ import scipy.sparse.linalg as spla
 from threadpoolctl import threadpool_limits
 
 from hullvib.errors import ModelError
-from hullvib.linalg import factorize, negative_eigenvalue_count
+from hullvib.linalg import POSITIVE_DEFINITE_ONLY, factorize, negative_eigenvalue_count
 
 log = logging.getLogger(__name__)
 
@@ -176,8 +176,16 @@ def _mass_normalise(M, phi: np.ndarray) -> np.ndarray:
     return phi / norms
 
 
+#: backend that ``eigen_arpack(solver="auto")`` factorises ``K - sigma M`` with. cholespy (CHOLMOD
+#: supernodal Cholesky, for a shift below the spectrum) is about 2-3x faster on the 14k-DOF hull,
+#: but any change of backend moves that hull's second frequency by ~1.3e-10 relative: the
+#: rounding of the double-precision Rayleigh quotient (eps * lambda_max / lambda ~ 6e-9 for the
+#: suspension modes), which only the extended-precision projection of ``precise=True`` removes.
+ARPACK_AUTO_SOLVER = "superlu"
+
+
 def eigen_arpack(K, M, nmodes: int, shift: float | None = None, solver: str = "auto",
-                 tol: float = 0.0, ncv: int | None = None, seed: int = 0):
+                 tol: float = 0.0, ncv: int | None = None, seed: int = 0, precise: bool = False):
     """Lowest ``nmodes`` eigenpairs by ARPACK Lanczos in shift-invert mode.
 
     ``OPinv = (K - shift M)^-1`` is a LinearOperator over :func:`hullvib.linalg.factorize`, so the
@@ -193,13 +201,20 @@ def eigen_arpack(K, M, nmodes: int, shift: float | None = None, solver: str = "a
     shift : float, optional
         Spectral shift sigma (rad^2/s^2); default :func:`default_shift`.
     solver : str
-        Factorisation backend, see :func:`hullvib.linalg.factorize`.
+        Factorisation backend, see :func:`hullvib.linalg.factorize`; ``"auto"`` means
+        :data:`ARPACK_AUTO_SOLVER`. With a shift <= 0 (below the spectrum of a positive
+        semi-definite ``K``) ``K - sigma M`` is positive definite and ``"cholespy"`` applies.
     tol : float
         ARPACK relative tolerance (0 = machine precision).
     ncv : int, optional
-        Number of Lanczos vectors (default ``max(2 nmodes + 1, 20)``, capped at n).
+        Number of Lanczos vectors (default ``max(2 nmodes + 1, 20)``, or ``2 nmodes + 10`` with a
+        Cholesky-only backend, whose cheaper solves favour fewer restarts; capped at n).
     seed : int
         Seed of the random start vector (reproducible results).
+    precise : bool
+        Form the final Rayleigh-Ritz projection ``V^T K V``, ``V^T M V`` in extended precision
+        (``numpy.longdouble``), so that the eigenvalues no longer carry the rounding of ``K V``
+        (relative ``eps |V|^T |K| |V| / lambda``); they then agree across backends to ~1e-12.
 
     Returns
     -------
@@ -212,15 +227,34 @@ def eigen_arpack(K, M, nmodes: int, shift: float | None = None, solver: str = "a
         w, V = sla.eigh(K.toarray(), M.toarray())
         return w[:nmodes], _mass_normalise(M, V[:, :nmodes])
     sigma = default_shift(K, M) if shift is None else float(shift)
-    fact = factorize(_shifted(K, M, sigma), solver=solver, check_singular=False)
+    name = ARPACK_AUTO_SOLVER if solver == "auto" else solver
+    # a shift <= 0 lies below the spectrum of K >= 0: K - sigma M is positive definite
+    fact = factorize(_shifted(K, M, sigma), solver=name, check_singular=False,
+                     positive_definite=True if sigma <= 0.0 else None)
     v0 = np.random.default_rng(seed).uniform(-1.0, 1.0, n)
     if ncv is None:
-        ncv = min(n, max(2 * nmodes + 1, 20))
+        ncv = 2 * nmodes + 10 if fact.name in POSITIVE_DEFINITE_ONLY else max(2 * nmodes + 1, 20)
+        ncv = min(n, ncv)
     with threadpool_limits(limits=1, user_api="blas"):
         _, vecs = spla.eigsh(K, k=nmodes, M=M, sigma=sigma, which="LM", OPinv=fact.as_operator(),
                              tol=tol, ncv=ncv, v0=v0)
+    if precise:
+        return _rayleigh_ritz_extended(K, M, vecs)
     omega2, phi = _rayleigh_ritz(K, M, vecs)
     return omega2, phi
+
+
+def _rayleigh_ritz_extended(K, M, V: np.ndarray):
+    """:func:`_rayleigh_ritz` with ``V^T K V`` and ``V^T M V`` accumulated in ``numpy.longdouble``.
+
+    The projected matrices are exact to ~1e-19 |V|^T |K| |V| on x86 (80-bit long double) before
+    they are rounded once to double; the small q x q problem is then well conditioned.
+    """
+    Vl = V.astype(np.longdouble)
+    Kr = np.asarray(Vl.T @ (K.astype(np.longdouble) @ Vl), dtype=float)
+    Mr = np.asarray(Vl.T @ (M.astype(np.longdouble) @ Vl), dtype=float)
+    theta, Q = _projected_eigh(0.5 * (Kr + Kr.T), 0.5 * (Mr + Mr.T))
+    return theta, V @ Q
 
 
 def _bathe_start_vectors(K, M, q: int, rng: np.random.Generator) -> np.ndarray:
@@ -322,7 +356,8 @@ def _eigen_subspace(K, M, nmodes, tol, shift, max_iter, solver, q, seed, acceler
     mu = default_shift(K, M) if shift is None else float(shift)
 
     t0 = time.perf_counter()
-    fact = factorize(_shifted(K, M, mu), solver=solver, check_singular=False)
+    fact = factorize(_shifted(K, M, mu), solver=solver, check_singular=False,
+                     positive_definite=None if mu <= 0.0 else False)
     t_fact = time.perf_counter() - t0
     shifts = [mu]
     sturm_mismatch = []
@@ -373,7 +408,8 @@ def _eigen_subspace(K, M, nmodes, tol, shift, max_iter, solver, q, seed, acceler
             if new_mu is not None:
                 t0 = time.perf_counter()
                 try:
-                    new_fact = factorize(_shifted(K, M, new_mu), solver=solver, check_singular=False)
+                    new_fact = factorize(_shifted(K, M, new_mu), solver=solver, check_singular=False,
+                                         positive_definite=False)  # a shift inside the spectrum
                 except ModelError:  # the shift hit an eigenvalue exactly
                     new_fact = None
                 if new_fact is not None:
