@@ -330,9 +330,51 @@ class QuadraticDamperLaw(Table):
     c: float = _field("Damping coefficient, >= 0.", units="N s^2/m^2", ge=0)
 
 
+class ContactSpringLaw(Table):
+    """``law = {type = "contact", k = ..., gap = 0}``: compression-only contact (lift-off)."""
+
+    type: Literal["contact"] = _field("`\"contact\"`: F = k (delta - gap) when delta > gap, else 0 (the element "
+                                      "carries no tension: a wheel leaves the ground).")
+    k: float = _field("Contact rate, > 0.", units="N/m", gt=0)
+    gap: float = _field("Deflection at first contact.", 0.0, units="m")
+
+
+class StopsSpringLaw(Table):
+    """``law = {type = "stops", k = ..., jounce = ..., rebound = ...}``: travel limits."""
+
+    type: Literal["stops"] = _field("`\"stops\"`: bump and rebound stops, F = k (delta - jounce) beyond "
+                                    "`jounce`, k (delta + rebound) beyond -`rebound`, 0 between.")
+    k: float = _field("Stop rate, > 0.", units="N/m", gt=0)
+    jounce: float = _field("Free travel in compression (delta > 0) before the bump stop, > 0.", units="m", gt=0)
+    rebound: float = _field("Free travel in extension before the rebound stop, > 0.", units="m", gt=0)
+
+
+class BilinearDamperLaw(Table):
+    """``law = {type = "bilinear", jounce = ..., rebound = ...}``: F = c v, c by direction."""
+
+    type: Literal["bilinear"] = _field("`\"bilinear\"`: F = c_jounce v for v > 0 (compression), c_rebound v "
+                                       "for v < 0.")
+    jounce: float = _field("Damping in compression, >= 0.", units="N s/m", ge=0)
+    rebound: float = _field("Damping in extension, >= 0.", units="N s/m", ge=0)
+
+
+class BlowOffDamperLaw(Table):
+    """``law = {type = "blow_off", ...}``: bilinear with a blow-off knee in each direction."""
+
+    type: Literal["blow_off"] = _field("`\"blow_off\"`: as `bilinear` up to the knee speed; beyond it the "
+                                       "blow-off valve opens and the slope falls to the `_after` rates.")
+    jounce: float = _field("Damping in compression below the knee, >= 0.", units="N s/m", ge=0)
+    rebound: float = _field("Damping in extension below the knee, >= 0.", units="N s/m", ge=0)
+    knee_velocity: float = _field("Relative speed at which the valve opens (both directions), > 0.",
+                                  units="m/s", gt=0)
+    jounce_after: float = _field("Slope in compression beyond the knee, >= 0.", units="N s/m", ge=0)
+    rebound_after: float = _field("Slope in extension beyond the knee, >= 0.", units="N s/m", ge=0)
+
+
 SPRING_LAWS = {"table": TableSpringLaw, "polynomial": PolynomialSpringLaw, "hydrogas": HydrogasSpringLaw,
-               "linear": LinearSpringLaw}
-DAMPER_LAWS = {"linear": LinearDamperLaw, "quadratic": QuadraticDamperLaw}
+               "linear": LinearSpringLaw, "contact": ContactSpringLaw, "stops": StopsSpringLaw}
+DAMPER_LAWS = {"linear": LinearDamperLaw, "quadratic": QuadraticDamperLaw, "bilinear": BilinearDamperLaw,
+               "blow_off": BlowOffDamperLaw}
 
 
 def _tagged(laws: dict):
@@ -950,8 +992,11 @@ def _doc_tables():
         ("springs", Spring, "`[[springs]]`"),
         ("springs.law.table", TableSpringLaw, "law table"), ("springs.law.polynomial", PolynomialSpringLaw, "law"),
         ("springs.law.hydrogas", HydrogasSpringLaw, "law"), ("springs.law.linear", LinearSpringLaw, "law"),
+        ("springs.law.contact", ContactSpringLaw, "law"), ("springs.law.stops", StopsSpringLaw, "law"),
         ("dampers", Damper, "`[[dampers]]`"), ("dampers.law.linear", LinearDamperLaw, "law"),
-        ("dampers.law.quadratic", QuadraticDamperLaw, "law"), ("masses", Mass, "`[[masses]]`"),
+        ("dampers.law.quadratic", QuadraticDamperLaw, "law"),
+        ("dampers.law.bilinear", BilinearDamperLaw, "law"), ("dampers.law.blow_off", BlowOffDamperLaw, "law"),
+        ("masses", Mass, "`[[masses]]`"),
         ("rigid_links", RigidLink, "`[[rigid_links]]`"), ("distributing_links", DistributingLink, "`[[distributing_links]]`"),
         ("supports", Support, "`[[supports]]`"), ("loads", Load, "`[[loads]]`"), ("analysis", Analysis, "`[analysis]`"),
         ("damping", Damping, "`[damping]`"), ("terrain", Terrain, "`[terrain]`"),

@@ -73,14 +73,18 @@ __all__ = [
     "LAW_TABLE",
     "LAW_POLYNOMIAL",
     "LAW_HYDROGAS",
+    "LAW_CONTACT",
+    "LAW_STOPS",
+    "ContactLaw",
+    "StopsLaw",
     "DAMPER_LINEAR",
     "DAMPER_QUADRATIC",
     "spring_eval",
     "damper_eval",
 ]
 
-LAW_TABLE, LAW_POLYNOMIAL, LAW_HYDROGAS = 0, 1, 2
-DAMPER_LINEAR, DAMPER_QUADRATIC = 0, 1
+LAW_TABLE, LAW_POLYNOMIAL, LAW_HYDROGAS, LAW_CONTACT, LAW_STOPS = 0, 1, 2, 3, 4
+DAMPER_LINEAR, DAMPER_QUADRATIC, DAMPER_BILINEAR, DAMPER_BLOW_OFF = 0, 1, 2, 3
 
 
 # ------------------------------------------------------- compiled evaluation
@@ -92,7 +96,9 @@ def spring_eval(kinds, offs, params, delta, F, k):
 
     Layouts (see the ``packed`` methods): table ``[n, slope_before, slope_after, x (n),
     y (n), d_right (n-1), d_left (n-1)]`` in Hermite form; polynomial ``[nc, c_0 .. c_{nc-1}]``
-    (Horner); hydro-gas ``[p0, A, V0, n]``. Returns -1, or the index of the first spring
+    (Horner); hydro-gas ``[p0, A, V0, n]``; contact ``[k, gap]``; stops ``[k, jounce, rebound]``.
+    At a kink the one-sided rate of the loaded side is taken only strictly beyond it (a
+    contact exactly at ``gap`` has rate 0). Returns -1, or the index of the first spring
     outside its law's range (hydro-gas gas volume ``V0 - A delta <= 0``).
     """
     for i in range(delta.shape[0]):
@@ -141,6 +147,28 @@ def spring_eval(kinds, offs, params, delta, F, k):
                 f = f * z + params[o + 1 + j]
             F[i] = f
             k[i] = g
+        elif kind == LAW_CONTACT:
+            kc = params[o]
+            pen = z - params[o + 1]
+            if pen > 0.0:
+                F[i] = kc * pen
+                k[i] = kc
+            else:
+                F[i] = 0.0
+                k[i] = 0.0
+        elif kind == LAW_STOPS:
+            kc = params[o]
+            up = z - params[o + 1]
+            down = z + params[o + 2]
+            if up > 0.0:
+                F[i] = kc * up
+                k[i] = kc
+            elif down < 0.0:
+                F[i] = kc * down
+                k[i] = kc
+            else:
+                F[i] = 0.0
+                k[i] = 0.0
         else:
             p0 = params[o]
             A = params[o + 1]
@@ -157,12 +185,35 @@ def spring_eval(kinds, offs, params, delta, F, k):
 
 @njit(cache=True)
 def damper_eval(kinds, offs, params, vel, F, c):
-    """Forces ``F`` and tangents ``c = dF/dv`` of dampers: linear ``c v``, quadratic ``c |v| v``."""
+    """Forces ``F`` and tangents ``c = dF/dv`` of dampers.
+
+    Layouts: linear ``[c]`` (``c v``); quadratic ``[c]`` (``c |v| v``); bilinear
+    ``[c_jounce, c_rebound]`` (``c v`` with the coefficient of the direction, ``v > 0``
+    compression); blow-off ``[c_j, c_r, v_knee, c_j_after, c_r_after]`` (bilinear up to
+    ``|v| = v_knee``, then the after-knee slopes: a continuous, piecewise-linear force).
+    """
     for i in range(vel.shape[0]):
-        cc = params[offs[i]]
-        if kinds[i] == DAMPER_LINEAR:
-            F[i] = cc * vel[i]
+        o = offs[i]
+        cc = params[o]
+        kind = kinds[i]
+        w = vel[i]
+        if kind == DAMPER_LINEAR:
+            F[i] = cc * w
             c[i] = cc
+        elif kind == DAMPER_BILINEAR or kind == DAMPER_BLOW_OFF:
+            cj = params[o]
+            cr = params[o + 1]
+            cw = cj if w > 0.0 else cr
+            F[i] = cw * w
+            c[i] = cw
+            if kind == DAMPER_BLOW_OFF:
+                vk = params[o + 2]
+                if w > vk:
+                    F[i] = cj * vk + params[o + 3] * (w - vk)
+                    c[i] = params[o + 3]
+                elif w < -vk:
+                    F[i] = -cr * vk + params[o + 4] * (w + vk)
+                    c[i] = params[o + 4]
         else:
             av = abs(vel[i])
             F[i] = cc * av * vel[i]
@@ -398,6 +449,60 @@ class HydrogasLaw(SpringLaw):
         return np.array([self.p0, self.area, self.volume, self.n])
 
 
+class ContactLaw(SpringLaw):
+    """Compression-only contact ``F = k max(delta - gap, 0)`` (tyre / track pad on the ground).
+
+    Potential ``V = k max(delta - gap, 0)^2 / 2``.
+    """
+
+    kind = LAW_CONTACT
+
+    def __init__(self, k: float, gap: float = 0.0):
+        self.k, self.gap = float(k), float(gap)
+        self.description = f"contact k {self.k:g} N/m, gap {self.gap:g} m"
+
+    def evaluate(self, delta):
+        F, k, _ = _evaluate_one_law(spring_eval, self, delta)
+        return F, k
+
+    def potential(self, delta):
+        """Stored energy (J) at ``delta``."""
+        pen = np.maximum(np.asarray(delta, dtype=float) - self.gap, 0.0)
+        return 0.5 * self.k * pen * pen
+
+    def typical_stiffness(self):
+        return self.k
+
+    def packed(self):
+        return np.array([self.k, self.gap])
+
+
+class StopsLaw(SpringLaw):
+    """Bump and rebound stops: ``k (delta - jounce)`` above ``jounce``, ``k (delta + rebound)``
+    below ``-rebound``, zero between (free travel). Potential ``k e^2 / 2`` of the overtravel e."""
+
+    kind = LAW_STOPS
+
+    def __init__(self, k: float, jounce: float, rebound: float):
+        self.k, self.jounce, self.rebound = float(k), float(jounce), float(rebound)
+        self.description = f"stops k {self.k:g} N/m, free travel +{self.jounce:g} / -{self.rebound:g} m"
+
+    def evaluate(self, delta):
+        F, k, _ = _evaluate_one_law(spring_eval, self, delta)
+        return F, k
+
+    def potential(self, delta):
+        z = np.asarray(delta, dtype=float)
+        e = np.maximum(z - self.jounce, 0.0) + np.minimum(z + self.rebound, 0.0)
+        return 0.5 * self.k * e * e
+
+    def typical_stiffness(self):
+        return self.k
+
+    def packed(self):
+        return np.array([self.k, self.jounce, self.rebound])
+
+
 def make_spring_law(spec: dict) -> SpringLaw:
     """Build a spring law from the TOML table ``law = {...}`` (see the module docstring).
 
@@ -426,24 +531,41 @@ def make_spring_law(spec: dict) -> SpringLaw:
         n = _finite_number(spec, "n", positive=True, default=1.4)
         return HydrogasLaw(_finite_number(spec, "p0", positive=True), _finite_number(spec, "area", positive=True),
                            _finite_number(spec, "volume", positive=True), n)
+    if kind == "contact":
+        _check_keys(spec, ("type", "k", "gap"))
+        return ContactLaw(_finite_number(spec, "k", positive=True), _finite_number(spec, "gap", default=0.0))
+    if kind == "stops":
+        _check_keys(spec, ("type", "k", "jounce", "rebound"))
+        return StopsLaw(_finite_number(spec, "k", positive=True), _finite_number(spec, "jounce", positive=True),
+                        _finite_number(spec, "rebound", positive=True))
     if kind == "linear":
         _check_keys(spec, ("type", "k"))
         law = PolynomialLaw([0.0, _finite_number(spec, "k")])
         law.description = f"linear k {law.c[1]:g} N/m"
         return law
-    raise ValueError(f"law.type: must be 'table', 'polynomial', 'hydrogas' or 'linear', got {kind!r}")
+    raise ValueError(f"law.type: must be 'table', 'polynomial', 'hydrogas', 'linear', 'contact' or 'stops', "
+                     f"got {kind!r}")
+
+
+DAMPER_KINDS = {"linear": DAMPER_LINEAR, "quadratic": DAMPER_QUADRATIC, "bilinear": DAMPER_BILINEAR,
+                "blow_off": DAMPER_BLOW_OFF}
 
 
 class DamperLaw:
-    """Scalar damper law ``F(v)``: linear ``c v`` or quadratic ``c |v| v``."""
+    """Scalar damper law ``F(v)``: linear ``c v``, quadratic ``c |v| v``, bilinear (jounce /
+    rebound coefficients) or blow-off (bilinear with a knee); see :func:`damper_eval`.
 
-    def __init__(self, kind: str, c: float):
-        if kind not in ("linear", "quadratic"):
-            raise ValueError(f"law.type: must be 'linear' or 'quadratic', got {kind!r}")
+    ``c`` is one coefficient, or the parameter list of the bilinear / blow-off layouts.
+    """
+
+    def __init__(self, kind: str, c):
+        if kind not in DAMPER_KINDS:
+            raise ValueError(f"law.type: must be one of {', '.join(DAMPER_KINDS)}, got {kind!r}")
         self.kind_name = kind
-        self.kind = DAMPER_LINEAR if kind == "linear" else DAMPER_QUADRATIC
-        self.c = float(c)
-        self.description = f"{kind} damper c {c:g}"
+        self.kind = DAMPER_KINDS[kind]
+        self.params = np.atleast_1d(np.asarray(c, dtype=float)).copy()
+        self.c = float(self.params[0])
+        self.description = f"{kind} damper " + ", ".join(f"{x:g}" for x in self.params)
 
     def evaluate(self, velocity):
         """Force (N) and ``dF/dv`` (N s/m) at relative velocities ``velocity (n,)`` (m/s)."""
@@ -451,7 +573,19 @@ class DamperLaw:
         return F, c
 
     def packed(self):
-        return np.array([self.c])
+        return self.params.copy()
+
+    def dissipated_power(self, velocity):
+        """``F(v) v`` (W), the power the damper takes out."""
+        F, _ = self.evaluate(velocity)
+        return F * np.asarray(velocity, dtype=float)
+
+
+def _nonnegative(spec: dict, key: str) -> float:
+    x = _finite_number(spec, key)
+    if x < 0:
+        raise ValueError(f"law.{key}: must not be negative, got {x!r}")
+    return x
 
 
 def make_damper_law(spec: dict) -> DamperLaw:
@@ -459,7 +593,15 @@ def make_damper_law(spec: dict) -> DamperLaw:
     if not isinstance(spec, dict):
         raise ValueError(f"law: must be a table like {{type = \"linear\", c = ...}}, got {spec!r}")
     if "type" not in spec:
-        raise ValueError("law.type: required key is missing (linear or quadratic)")
+        raise ValueError("law.type: required key is missing (linear, quadratic, bilinear or blow_off)")
+    if spec["type"] == "bilinear":
+        _check_keys(spec, ("type", "jounce", "rebound"))
+        return DamperLaw("bilinear", [_nonnegative(spec, "jounce"), _nonnegative(spec, "rebound")])
+    if spec["type"] == "blow_off":
+        _check_keys(spec, ("type", "jounce", "rebound", "knee_velocity", "jounce_after", "rebound_after"))
+        return DamperLaw("blow_off", [_nonnegative(spec, "jounce"), _nonnegative(spec, "rebound"),
+                                      _finite_number(spec, "knee_velocity", positive=True),
+                                      _nonnegative(spec, "jounce_after"), _nonnegative(spec, "rebound_after")])
     _check_keys(spec, ("type", "c"))
     c = _finite_number(spec, "c")
     if c < 0:
