@@ -114,7 +114,7 @@ def cmd_run(args) -> int:
 
     t_start = time.perf_counter()
     case = load_case(args.case)
-    out_arg = args.out or case.data.get("output", {}).get("folder")
+    out_arg = args.out or case.data["output"].get("folder")
     if args.out is None and out_arg is not None:
         out_arg = case.resolve("output.folder", out_arg)
     folder = _output_folder(case, out_arg)

@@ -46,9 +46,6 @@ class PreparedModel:
         """(ndof,) the case's nodal forces plus gravity (see :func:`hullvib.model.total_load`)."""
         return total_load(self.model, self.M)
 
-    def analysis_option(self, key: str, default=None):
-        return self.case.data["analysis"].get(key, default)
-
 
 def prepare(case: Case) -> PreparedModel:
     """Read the mesh, build the model, assemble K and M, eliminate constraints."""
@@ -124,7 +121,7 @@ def case_info(prep: PreparedModel) -> CaseInfo:
     case = prep.case
     ride = case.data.get("ride")
     return CaseInfo(path=case.path, title=case.title, analysis=case.data["analysis"]["type"],
-                    model=frozen_mapping(model_summary(prep)), output=frozen_mapping(case.data.get("output", {})),
+                    model=frozen_mapping(model_summary(prep)), output=frozen_mapping(case.data["output"]),
                     ride=frozen_mapping(ride) if ride else None)
 
 

@@ -56,7 +56,7 @@ class TransientSetup:
 def _obstacle(case: Case, table: dict, key: str):
     from .terrain import Obstacle, TerrainError, load_table_profile
 
-    kind = table.get("profile", "haversine")
+    kind = table["profile"]
     if kind == "table":
         if "file" not in table:
             raise case.error(f"{key}.file", "profile = \"table\" needs file = \"profile.csv\"")
@@ -67,38 +67,19 @@ def _obstacle(case: Case, table: dict, key: str):
             raise InputError(exc.message, file=path, key=f"{key}.file") from None
     if kind == "flat":
         return None
-    for k in ("height", "length"):
-        if k not in table:
-            raise case.error(f"{key}.{k}", f"profile '{kind}' needs '{k}'")
     try:
         return Obstacle(kind=kind, height=float(table["height"]), length=float(table["length"]),
-                        at=float(table.get("at", 0.0)), ramp=table.get("ramp"),
-                        rounding=float(table.get("rounding", 0.1)))
+                        at=float(table["at"]), ramp=table.get("ramp"), rounding=float(table["rounding"]))
     except (TerrainError, ValueError) as exc:
         raise case.error(f"{key}.{getattr(exc, 'key', None) or 'profile'}", getattr(exc, "message", str(exc))) from None
 
 
-PROFILE_KEYS = ("profile", "height", "length", "at", "ramp", "rounding", "file", "obstacles")
-
-
 def _profile(case: Case, table: dict, key: str):
-    from .case import _suggest
     from .terrain import FlatProfile, Obstacle, ObstacleSequence, TerrainError
-
-    for k in table:
-        if k not in PROFILE_KEYS:
-            raise case.error(f"{key}.{k}", f"unknown key{_suggest(k, PROFILE_KEYS)}")
 
     if "obstacles" in table:
         obs = []
         for i, t in enumerate(table["obstacles"]):
-            unknown = set(t) - {"profile", "height", "length", "at", "ramp", "rounding"}
-            if unknown:
-                from .case import _suggest
-
-                bad = sorted(unknown)[0]
-                raise case.error(f"{key}.obstacles[{i}].{bad}",
-                                 f"unknown key{_suggest(bad, ['profile', 'height', 'length', 'at', 'ramp', 'rounding'])}")
             o = _obstacle(case, t, f"{key}.obstacles[{i}]")
             if not isinstance(o, Obstacle):
                 raise case.error(f"{key}.obstacles[{i}].profile", "a list of obstacles takes sine, haversine or trapezoid")
@@ -116,13 +97,11 @@ def _profile(case: Case, table: dict, key: str):
 
 
 def terrain_profiles(case: Case):
-    """(left profile, right profile) from [terrain]."""
+    """(left profile, right profile) from [terrain] (keys and defaults checked by the case schema)."""
     from .terrain import FlatProfile
 
-    ter = case.get("terrain", {})
-    tracks = ter.get("tracks", "both")
-    if tracks not in ("both", "left", "right"):
-        raise case.error("terrain.tracks", f"must be 'both', 'left' or 'right', got '{tracks}'")
+    ter = case.data["terrain"]
+    tracks = ter["tracks"]
     base = {k: v for k, v in ter.items() if k not in ("left", "right", "start", "tracks", "name")}
     common = _profile(case, base, "terrain") if base else FlatProfile()
     left = _profile(case, ter["left"], "terrain.left") if "left" in ter else (common if tracks in ("both", "left") else FlatProfile())
@@ -171,12 +150,10 @@ def resolve_probes(case: Case, prep: PreparedModel) -> list[Probe]:
 def build_transient_setup(prep: PreparedModel) -> TransientSetup:
     """Probes, terrain profiles, speed and the driven supports of the case's [motion] and [terrain]."""
     case, model, red = prep.case, prep.model, prep.reduction
-    if "motion" not in case.data and any(s.driven for s in model.supports):
+    if not case.data.get("motion") and any(s.driven for s in model.supports):
         raise case.error("motion", "driven supports need [motion] speed_kmh = ...")
-    speed = kmh_to_ms(float(case.get("motion", {}).get("speed_kmh", 0.0)))
-    if "motion" in case.data and not speed > 0:
-        raise case.error("motion.speed_kmh", f"must be positive, got {case.data['motion']['speed_kmh']}")
-    start = float(case.get("terrain", {}).get("start", 1.5))
+    speed = kmh_to_ms(float(case.data["motion"]["speed_kmh"])) if case.data.get("motion") else 0.0
+    start = float(case.data["terrain"]["start"])
     left, right = terrain_profiles(case)
     pos = {int(d): j for j, d in enumerate(red.supported)}
     driven = []
@@ -235,12 +212,9 @@ def newmark_options(case: Case):
     from .analyses.newmark import NewmarkOptions
 
     an = case.data["analysis"]
-    for k in ("dt", "duration"):
-        if k not in an:
-            raise case.error(f"analysis.{k}", "required for a transient analysis")
-    opt = NewmarkOptions(dt=float(an["dt"]), duration=float(an["duration"]), beta=float(an.get("beta", 0.3025)),
-                         gamma=float(an.get("gamma", 0.6)), output_every=int(an.get("output_every", 1)),
-                         field_every=int(an.get("pvd_every", 0)))
+    opt = NewmarkOptions(dt=float(an["dt"]), duration=float(an["duration"]), beta=float(an["beta"]),
+                         gamma=float(an["gamma"]), output_every=int(an["output_every"]),
+                         field_every=int(an["pvd_every"]))
     try:
         opt.validate()
     except InputError as exc:
@@ -253,8 +227,8 @@ def damping_matrix(case: Case, K_ff, M_ff):
     """C over the free DOFs from [damping] (none | rayleigh); modal ratios for the modal path."""
     from .analyses.newmark import rayleigh_damping
 
-    d = case.get("damping", {})
-    kind = d.get("type", "none")
+    d = case.data["damping"]
+    kind = d["type"]
     if kind == "none":
         return None, 0.0, {}
     if kind == "rayleigh":
@@ -279,9 +253,6 @@ def damping_matrix(case: Case, K_ff, M_ff):
     if kind == "modal":
         if "ratio" not in d:
             raise case.error("damping.ratio", "modal damping needs 'ratio' (one value or one per mode)")
-        if case.data["analysis"].get("method", "direct") != "modal":
-            raise case.error("damping.type", "modal damping applies to method = \"modal\" only; use rayleigh "
-                             "for the direct method")
         return None, np.asarray(d["ratio"], float), {"type": "modal", "ratio": d["ratio"]}
     raise case.error("damping.type", f"must be 'none', 'rayleigh' or 'modal', got '{kind}'")
 
@@ -327,9 +298,7 @@ def run_transient(prep: PreparedModel, setup: TransientSetup | None = None, prog
     timings = dict(prep.timings)
     opt = newmark_options(case)
     an = case.data["analysis"]
-    method = an.get("method", "direct")
-    if method not in ("direct", "modal"):
-        raise case.error("analysis.method", f"a transient analysis takes 'direct' or 'modal', got '{method}'")
+    method = an["method"]
     if not setup.probes:
         raise case.error("probes", "a transient analysis needs at least one [[probes]] entry")
     t0 = time.perf_counter()
@@ -359,15 +328,15 @@ def run_transient(prep: PreparedModel, setup: TransientSetup | None = None, prog
     B = red.T_f[dofs]
     Bp = red.T_p[dofs] if len(red.supported) else None
     u0 = None
-    if has_load and an.get("static_preload", True):
+    if has_load and an["static_preload"]:
         up0 = motion(np.array([0.0]))[0][0]
         if system is not None:
             from .analyses.nonlinear_newmark import static_equilibrium
 
             u0 = static_equilibrium(K_ff, system, f_f, u_p=up0 if len(red.supported) else None,
-                                    K_fp=K_fp if len(red.supported) else None, solver=an.get("solver", "auto"))
+                                    K_fp=K_fp if len(red.supported) else None, solver=an["solver"])
         else:
-            u0 = solve_static(K_ff, f_f - K_fp @ up0, solver=an.get("solver", "auto"), dof_name=prep.free_dof_name)
+            u0 = solve_static(K_ff, f_f - K_fp @ up0, solver=an["solver"], dof_name=prep.free_dof_name)
     timings["transient_setup"] = time.perf_counter() - t0
     t1 = time.perf_counter()
     common = dict(force=f_f if has_load else None, prescribed=motion if len(red.supported) else None,
@@ -376,20 +345,19 @@ def run_transient(prep: PreparedModel, setup: TransientSetup | None = None, prog
     if method == "modal":
         from .analyses.modal import solve_modes
 
-        nmodes = int(an.get("modes", 25))
-        omega2, phi, _ = solve_modes(K_ff, M_ff, nmodes, "arpack", an.get("solver", "auto"), an.get("shift"), None)
+        nmodes = int(an["modes"])
+        omega2, phi, _ = solve_modes(K_ff, M_ff, nmodes, "arpack", an["solver"], an.get("shift"), None)
         timings["eigen"] = time.perf_counter() - t1
         res = modal_superposition(omega2, phi, opt, M=M_ff, modal_damping=zeta, **common)
     elif system is not None:
         from .analyses.nonlinear_newmark import newmark_nonlinear
 
-        kw = {k: an[k] for k in ("newton_tol",) if k in an}
-        res = newmark_nonlinear(K_ff, M_ff, C_ff, opt, system, solver=an.get("solver", "auto"),
-                                max_iter=int(an.get("max_iterations", 30)),
-                                **({"tol_force": kw["newton_tol"]} if kw else {}), **common)
+        res = newmark_nonlinear(K_ff, M_ff, C_ff, opt, system, solver=an["solver"],
+                                max_iter=int(an["max_iterations"]),
+                                tol_force=float(an["newton_tol"]), **common)
     else:
         omega_max = None if opt.unconditionally_stable else highest_frequency(K_ff, M_ff)
-        res = newmark_direct(K_ff, M_ff, C_ff, opt, solver=an.get("solver", "auto"), omega_max=omega_max, **common)
+        res = newmark_direct(K_ff, M_ff, C_ff, opt, solver=an["solver"], omega_max=omega_max, **common)
     timings["integration"] = time.perf_counter() - t1
     columns = {}
     for k, p in enumerate(setup.probes):

@@ -44,11 +44,11 @@ def _base_summary(result, total_time_s: float | None) -> dict:
 
 
 def _vtk_enabled(result) -> bool:
-    return bool(result.case.output.get("vtk", True))
+    return bool(result.case.output["vtk"])
 
 
 def _plots_enabled(result) -> bool:
-    return bool(result.case.output.get("plots", True))
+    return bool(result.case.output["plots"])
 
 
 def write_results(result, folder: str, total_time_s: float | None = None) -> None:
@@ -92,8 +92,8 @@ def write_modal_outputs(folder: str, result: ModalResult, total_time_s: float | 
     write_geometry(os.path.join(folder, GEOMETRY_FILE), result.geometry)
     if _vtk_enabled(result):
         write_modes_vtu(os.path.join(folder, "modes.vtu"), result.geometry, result)
-        write_mode_animations(folder, result.geometry, result, fraction=float(out.get("mode_scale", 0.05)),
-                              frames=int(out.get("frames_per_cycle", 12)))
+        write_mode_animations(folder, result.geometry, result, fraction=float(out["mode_scale"]),
+                              frames=int(out["frames_per_cycle"]))
     s = _base_summary(result, total_time_s)
     s.update(result.summary)
     write_json(os.path.join(folder, "summary.json"), s)

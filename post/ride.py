@@ -20,8 +20,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from hullvib.errors import InputError
-
 from .iso2631 import ride_metrics
 from .spectra import amplitude_spectrum, dominant_frequency
 
@@ -31,27 +29,26 @@ ROTATION_FACTORS = {"roll": 0.63, "pitch": 0.40}  # ISO 2631-1:1997 Table 1 (sea
 
 
 def ride_signals(columns: dict, ride_cfg: dict) -> dict[str, dict]:
-    """Column name, unit and weighting of each ride signal present in the case."""
+    """Column name, unit and weighting of each ride signal present in the case.
+
+    ``ride_cfg`` is the case's validated [ride] table (the case schema checks that its probes
+    exist and fills in ``cg`` and ``weighting``).
+    """
     bounce = ride_cfg.get("bounce")
-    cg = ride_cfg.get("cg", bounce)
+    cg = ride_cfg.get("cg")
     seat = ride_cfg.get("seat")
-    w = ride_cfg.get("weighting", "k")
+    w = ride_cfg["weighting"]
     spec = {}
-    for name, probe, comp, unit, weighting, key in (
-        ("bounce", bounce, "az", "m/s^2", w, "ride.bounce"),
-        ("pitch", cg, "ary", "rad/s^2", "e", "ride.cg"),
-        ("roll", cg, "arx", "rad/s^2", "e", "ride.cg"),
-        ("seat", seat, "az", "m/s^2", w, "ride.seat"),
+    for name, probe, comp, unit, weighting in (
+        ("bounce", bounce, "az", "m/s^2", w),
+        ("pitch", cg, "ary", "rad/s^2", "e"),
+        ("roll", cg, "arx", "rad/s^2", "e"),
+        ("seat", seat, "az", "m/s^2", w),
     ):
         if probe is None:
             continue
         col = f"{probe}.{comp}"
-        if col not in columns:
-            raise InputError(f"probe '{probe}' has no column {col} (define a [[probes]] entry named '{probe}')",
-                             key=key)
         spec[name] = {"column": col, "unit": unit, "weighting": "W" + weighting.lstrip("wW")}
-    if not spec:
-        raise InputError("give at least one of bounce, cg or seat (probe names)", key="ride")
     return spec
 
 

@@ -32,10 +32,11 @@ def solve_modes(K_ff, M_ff, nmodes, method="arpack", solver="auto", shift=None, 
 
 
 def modal_options(analysis: dict) -> dict:
-    """Eigen-solver options of an ``[analysis]`` table."""
+    """Eigen-solver options of an ``[analysis]`` table (defaults filled in by the case schema;
+    ``shift`` and ``tol`` stay None for the solver's own choice)."""
     an = analysis
-    return dict(modes=int(an.get("modes", 10)), method=an.get("method", "arpack"), solver=an.get("solver", "auto"),
-                shift=an.get("shift"), tol=an.get("tol"), sturm=an.get("sturm_check", True))
+    return dict(modes=int(an["modes"]), method=an["method"], solver=an["solver"], shift=an.get("shift"),
+                tol=an.get("tol"), sturm=an["sturm_check"])
 
 
 def linearised_stiffness(prep):
@@ -56,7 +57,7 @@ def linearised_stiffness(prep):
     if np.any(f_f):
         from .nonlinear_newmark import static_equilibrium
 
-        u0 = static_equilibrium(red.ff(prep.K), system, f_f, solver=prep.analysis_option("solver", "auto"))
+        u0 = static_equilibrium(red.ff(prep.K), system, f_f, solver=prep.case.data["analysis"]["solver"])
     where = "static equilibrium under the case loads" if np.any(f_f) else "zero deflection"
     return tangent_stiffness(system, u0), where
 

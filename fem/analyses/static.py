@@ -83,7 +83,7 @@ def run_static(prep) -> "StaticResult":
     if not np.any(f_f) and not np.any(f_full):
         raise InputError("static analysis without loads: add [[loads]] with force, moment or gravity",
                          file=case.path, key="loads")
-    u_f = solve_static(K_ff, f_f, solver=prep.analysis_option("solver", "auto"), dof_name=prep.free_dof_name)
+    u_f = solve_static(K_ff, f_f, solver=prep.case.data["analysis"]["solver"], dof_name=prep.free_dof_name)
     t1 = time.perf_counter()
     u = red.expand(u_f)
     reaction = np.zeros(model.ndof)
