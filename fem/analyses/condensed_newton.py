@@ -51,15 +51,19 @@ from .dense_lu import lu_factor, lu_solve, norm2
 from .newmark_core import NewmarkState, SampleBlock, StepSolver, TransientProblem, newmark_corrector, record_sample
 from .nonlinear_system import NonlinearSystem
 
-__all__ = ["CondensedNewtonStep", "condensed_newton", "DenseFactor"]
+__all__ = ["CondensedNewtonStep", "condensed_newton", "condensed_static", "DenseFactor"]
 
 STATUS_OK, STATUS_NO_CONVERGENCE, STATUS_OUT_OF_RANGE, STATUS_SINGULAR = 0, 1, 2, 3
 
 
 @njit(cache=True)
 def condensed_newton(y_lin, S, dp, w0, c1, ns, skind, soff, spar, dkind, doff, dpar, tol, ref_u, max_iter,
-                     y, g, gp, status):
+                     y, g, gp, status, kref):
     """Solve ``y - y_lin + S g(y) = 0`` by Newton with backtracking (see the module docstring).
+
+    ``g_s = F(dp_s + y_s) - kref_s y_s`` for the springs: ``kref`` is a rate already put into
+    the factorised linear part (zero in the dynamic steps; the springs' typical rates in the
+    static solve, where the structure may hang on the springs alone).
 
     ``y`` holds the start value and receives the solution; ``g``, ``gp`` the element forces and
     their derivatives with respect to ``y``. ``status[0]``: 0 converged, 1 not converged,
@@ -108,8 +112,8 @@ def condensed_newton(y_lin, S, dp, w0, c1, ns, skind, soff, spar, dkind, doff, d
                 vel[d] = w0[d] + c1 * y[ns + d]
             damper_eval(dkind, doff, dpar, vel, Fd, cd)
             for s in range(ns):
-                g[s] = Fs[s]
-                gp[s] = ks[s]
+                g[s] = Fs[s] - kref[s] * y[s]
+                gp[s] = ks[s] - kref[s]
             for d in range(nd):
                 g[ns + d] = Fd[d]
                 gp[ns + d] = c1 * cd[d]
@@ -232,6 +236,7 @@ class CondensedNewtonStep(StepSolver):
         self.iterations = np.zeros(problem.nsteps + 1, dtype=np.int64)
         self.samples: list = []
         self.y = np.zeros(m)
+        self.kref = np.zeros(self.ns)
 
     def start(self, u, v, F0, Fd0, dp0, dvp0) -> None:
         """Initial element forces (the first step's start value) and the step-0 element sample."""
@@ -265,7 +270,7 @@ class CondensedNewtonStep(StepSolver):
             w0 = (Dd @ (-c1 * u - c4 * v - c5 * a) + DVP[j]) if nd else np.zeros(0)
             y[:] = y_lin - S @ g  # start: the previous step's element forces on the new linear state
             condensed_newton(y_lin, S, DP[j], w0, c1, ns, *self.springs, *self.dampers, self.tol, self.ref_u,
-                             self.max_iter, y, g, gp, status)
+                             self.max_iter, y, g, gp, status, self.kref)
             if status[0] != STATUS_OK:
                 self._fail(step, u_lin - G @ g)
             self.iterations[step] = status[1]
@@ -309,3 +314,37 @@ class CondensedNewtonStep(StepSolver):
         return dict(solver="condensed", condensed_size=int(self.E.shape[0]),
                     iterations_mean=float(it.mean()) if it.size else 0.0,
                     iterations_max=int(it.max()) if it.size else 0)
+
+
+def condensed_static(K, sysc: NonlinearSystem, rhs, dp, *, tol: float = 1e-10, max_iter: int = 50,
+                     solver: str = "auto"):
+    """Static equilibrium ``K u + D_f^T F(D_f u + dp) = rhs`` with ONE factorisation.
+
+    The springs' typical rates ``k_ref`` are put into the linear part,
+    ``K_ref = K + D_f^T diag(k_ref) D_f`` (regular even when the structure stands on
+    compression-only contacts alone), which is factorised once; Newton then runs on the
+    deflections ``y = D_f u`` with ``g = F(y + dp) - k_ref y`` (:func:`condensed_newton`) and
+    ``u = K_ref^{-1} rhs - G g``. Exact; the tolerance is the deflection tolerance of the
+    transient paths. Returns ``(u, status, iterations)``.
+    """
+    from hullvib.linalg import factorize  # noqa: PLC0415
+
+    els = sysc.elements
+    Df = sp.csr_matrix(sysc.D_f)
+    ns, n = Df.shape
+    kref = np.asarray(els.typical_stiffness(), dtype=float).reshape(ns).copy()
+    kref[~(kref > 0)] = 1.0
+    factor = factorize(sp.csr_matrix(K + Df.T @ sp.diags(kref) @ Df), solver=solver)
+    G = np.asarray(factor.solve(Df.T.toarray())).reshape(n, ns)
+    S = np.ascontiguousarray(Df @ G)
+    u_lin = np.asarray(factor.solve(np.asarray(rhs, dtype=float))).ravel()
+    y_lin = Df @ u_lin
+    y = y_lin.copy()
+    g, gp = np.zeros(ns), np.zeros(ns)
+    status = np.zeros(3, dtype=np.int64)
+    springs, dampers = els.packed()
+    empty_i, empty_f = np.zeros(0, dtype=np.int64), np.zeros(0)
+    ref_u = float(np.linalg.norm(np.asarray(dp, dtype=float)))
+    condensed_newton(y_lin, S, np.asarray(dp, dtype=float), empty_f, 1.0, ns, *springs, empty_i, empty_i, empty_f,
+                     tol, ref_u, max_iter, y, g, gp, status, kref)
+    return u_lin - G @ g, int(status[0]), int(status[1])

@@ -17,7 +17,10 @@ def static_equilibrium(K, system: NonlinearSystem, f, *, u_p=None, K_fp=None, to
                        max_iter: int = 50, solver: str = "auto") -> np.ndarray:
     """Static equilibrium ``K u + K_fp u_p + D_f^T F(D_f u + D_p u_p) = f`` by Newton-Raphson.
 
-    Newton from ``u = 0`` with a backtracking line search on ``||r||`` (halving, at most 12
+    Large systems (above the dense limit): the condensed solve of
+    :func:`hullvib.analyses.condensed_newton.condensed_static` (one factorisation, Newton on
+    the spring deflections, converged when their mismatch is below ``tol`` times their scale).
+    Small ones: Newton from ``u = 0`` with a backtracking line search on ``||r||`` (halving, at most 12
     times); where the tangent is singular (springs starting at zero rate) the spring rates
     are floored at 0.1 x their law's typical rate (largest table secant, linear coefficient,
     hydro-gas rate at the charge state) for that iteration; if
@@ -60,6 +63,25 @@ def static_equilibrium(K, system: NonlinearSystem, f, *, u_p=None, K_fp=None, to
             rhs -= sp.csr_matrix(K_fp) @ u_p
         if sysc.D_p is not None:
             dp = sysc.D_p @ u_p
+    if not use_dense(nf, solver):
+        from .condensed_newton import STATUS_OK, STATUS_OUT_OF_RANGE, condensed_static  # noqa: PLC0415
+
+        u, status, it = condensed_static(K, sysc, rhs, dp, tol=tol, max_iter=max_iter,
+                                         solver="auto" if solver == "dense" else solver)
+        if status == STATUS_OK:
+            return u
+        delta = sysc.D_f @ u + dp
+        if status == STATUS_OUT_OF_RANGE:
+            raise ModelError("static equilibrium: a spring left the range of its law (e.g. hydro-gas compression "
+                             "beyond V0/A)")
+        try:
+            F, _ = els.spring_forces(delta)
+        except SpringOutOfRange:
+            F = np.full(els.n_springs, np.nan)
+        r = rhs - K @ u - sysc.D_f.T @ np.nan_to_num(F)
+        raise ModelError(f"static equilibrium did not converge in {max_iter} Newton iterations on the spring "
+                         f"deflections (residual {np.linalg.norm(r):.3g} N); worst spring: "
+                         f"{worst_spring(sysc, r, delta, F)}")
     tang = TangentFactor(use_dense(nf, solver), solver)
     Df = sysc.D_f
 
