@@ -34,7 +34,7 @@ from pydantic import (BaseModel, BeforeValidator, ConfigDict, Discriminator, Fie
 DOF_NAMES = ("ux", "uy", "uz", "rx", "ry", "rz")
 ANALYSIS_TYPES = ("static", "modal", "transient")
 MODAL_METHODS = ("arpack", "subspace")
-TRANSIENT_METHODS = ("direct", "modal")
+TRANSIENT_METHODS = ("direct", "modal", "craig-bampton")
 #: factorisation backends of hullvib.linalg ("auto" picks the first installed of AUTO_ORDER)
 SOLVER_NAMES = ("auto", "cholespy", "superlu", "cholmod", "pardiso")
 #: Python module each optional backend needs (hullvib.linalg imports the same ones)
@@ -564,7 +564,10 @@ class Analysis(Table):
                                type_defaults={"modal": 10, "transient": 25})
     method: str | None = _field(
         "Modal: `\"arpack\"` (Lanczos, shift-invert) or `\"subspace\"` (Bathe's subspace iteration with shifting). "
-        "Transient: `\"direct\"` (Newmark on the full model) or `\"modal\"` (modal superposition with `modes` "
+        "Transient: `\"direct\"` (Newmark on the full model; with nonlinear springs the structure is factorised "
+        "once and Newton runs on the springs' deflections), `\"modal\"` (modal superposition with `modes` "
+        "modes) or `\"craig-bampton\"` (nonlinear springs/dampers on a Craig-Bampton reduced structure: the DOFs "
+        "they act on and the DOFs coupled to the driven supports are the interface, `modes` fixed-interface "
         "modes).", None, type_text="string", type_defaults={"modal": "arpack", "transient": "direct"})
     solver: str = _field(
         "Sparse factorisation: `\"auto\"` (CHOLMOD if installed, else SuperLU), `\"superlu\"`, `\"cholmod\"`, "
@@ -597,6 +600,10 @@ class Analysis(Table):
                                       "iterations, > 0.", None, gt=0, type_defaults={"transient": 1e-8})
     max_iterations: int | None = _field("Transient with nonlinear springs: Newton iterations allowed per step.",
                                         None, ge=1, type_defaults={"transient": 30})
+    boundary_inertia: bool = _field(
+        "`method = \"craig-bampton\"`: add the static response of the held interior to a unit acceleration of "
+        "each interface DOF to the basis (residual vectors; measured: the hull's system frequencies to 1e-5 "
+        "instead of 3e-3 below the fixed-interface cut-off / 1.5).", True)
 
     @model_validator(mode="after")
     def _per_type(self):
@@ -763,6 +770,14 @@ def _check_overlap(obstacles: list[Obstacle]) -> None:
 class Terrain(TerrainProfile):
     """``[terrain]`` (transient): the ground under ``driven = "terrain"`` supports."""
 
+    wheel_radius: float | None = _field(
+        "The driven supports follow the path of a rigid wheel of this radius rolling on the profile (its lowest "
+        "point, so flat ground stays at 0) instead of the profile itself: the road-wheel envelope. The "
+        "compliance between this point and the wheel hub is the tyre/pad spring.", None, units="m", gt=0)
+    track_bridging: float | None = _field(
+        "Track band: the profile is first averaged over this length (a fixed footprint of the track under the "
+        "wheel), then the wheel rolls on it.", None, units="m", gt=0)
+
     start: float = _field("Distance of the front-most driven support before s = 0 at t = 0.", 1.5, units="m")
     tracks: Literal["both", "left", "right"] = _field(
         "The profile above runs under `\"both\"` tracks, or only the `\"left\"` (y >= 0) or `\"right\"` one (the "
@@ -818,6 +833,30 @@ class Ride(Table):
         return self
 
 
+class Crew(Table):
+    """``[[crew]]`` (transient): a seated crew member on a floor node"""
+
+    name: str = _field("Station name (column prefix `crew_<name>`).")
+    nodes: str = _field("Node set of the floor point (one node; with several, the one nearest their centroid).")
+    mass: float = _field("Seat + occupant mass on the seat spring, > 0.", 100.0, units="kg", gt=0)
+    stiffness: float = _field("Seat cushion rate, > 0.", 25e3, units="N/m", gt=0)
+    damping: float = _field("Seat cushion damping, >= 0.", 100.0, units="N s/m", ge=0)
+    weighting: Literal["k", "d", "b", "c", "e", "f", "j"] = _field("ISO 2631-1 weighting of the seat acceleration.",
+                                                                   "k")
+    skip: float = _field("Settling time left out of the comfort metrics.", 0.0, units="s", ge=0)
+
+
+class Shock(Table):
+    """``[shock]`` (transient): shock response spectra of probe accelerations"""
+
+    probes: list[str] = _field("Probe names.")
+    q: float = _field("Amplification factor Q of the SDOF oscillators (damping ratio 1/(2Q)), > 0.", 10.0, gt=0)
+    fraction: int = _field("Frequencies every 1/`fraction` octave.", 12, ge=1)
+    f_min: float = _field("Lowest frequency, > 0.", 1.0, units="Hz", gt=0)
+    f_max: float | None = _field("Highest frequency; capped at min(1/(10 dt), highest mode kept).", None, units="Hz",
+                                 gt=0, default_text="the cap")
+
+
 class Output(Table):
     """``[output]``"""
 
@@ -829,6 +868,8 @@ class Output(Table):
     mode_scale: float = _field("Mode animations: largest displacement as a fraction of the model's largest "
                                "dimension, > 0.", 0.05, units="—", gt=0)
     frames_per_cycle: int = _field("Mode animations: frames per cycle, >= 1.", 12, ge=1)
+    lowpass_hz: float = _field("Transient: the probe peaks are also given after this zero-phase Butterworth "
+                               "low-pass (4th order, run forward and backward).", 30.0, units="Hz", gt=0)
 
 
 # ------------------------------------------------------------------------ the case
@@ -858,6 +899,8 @@ class CaseFile(Table):
     motion: Motion | None = _field("Vehicle speed (transient).", None, type_text="table")
     probes: list[Probe] = _field("Probes (transient).", [], type_text="array of tables")
     ride: Ride | None = _field("Ride-comfort metrics (transient).", None, type_text="table")
+    crew: list[Crew] = _field("Crew stations (transient).", [], type_text="array of tables")
+    shock: Shock | None = _field("Shock response spectra (transient).", None, type_text="table")
     output: Output = _field("Output options.", Output(), type_text="table")
 
     @model_validator(mode="after")
@@ -872,6 +915,19 @@ class CaseFile(Table):
             if p.name in names:
                 raise KeyedError(f"probes[{i}].name", f"probe name '{p.name}' is used twice")
             names.add(p.name)
+        if self.shock is not None:
+            for i, probe in enumerate(self.shock.probes):
+                if probe not in names:
+                    raise KeyedError(f"shock.probes[{i}]", f"probe '{probe}' is not a [[probes]] name"
+                                                           f"{suggest(probe, names)}")
+        crew_names = set()
+        for i, c in enumerate(self.crew):
+            if c.name in crew_names:
+                raise KeyedError(f"crew[{i}].name", f"crew station '{c.name}' is used twice")
+            crew_names.add(c.name)
+        if self.analysis.method == "craig-bampton" and not any(e.law is not None for e in self.springs + self.dampers):
+            raise KeyedError("analysis.method", "craig-bampton reduces the structure around nonlinear springs/"
+                                                "dampers; this model has none (use method = \"modal\")")
         if self.ride is not None:
             for key in ("bounce", "cg", "seat"):
                 probe = getattr(self.ride, key)
@@ -1001,7 +1057,8 @@ def _doc_tables():
         ("supports", Support, "`[[supports]]`"), ("loads", Load, "`[[loads]]`"), ("analysis", Analysis, "`[analysis]`"),
         ("damping", Damping, "`[damping]`"), ("terrain", Terrain, "`[terrain]`"),
         ("terrain.obstacles", Obstacle, "obstacles"), ("motion", Motion, "`[motion]`"), ("probes", Probe, "`[[probes]]`"),
-        ("ride", Ride, "`[ride]`"), ("output", Output, "`[output]`"),
+        ("ride", Ride, "`[ride]`"), ("crew", Crew, "`[[crew]]`"), ("shock", Shock, "`[shock]`"),
+        ("output", Output, "`[output]`"),
     ]
 
 
