@@ -37,8 +37,7 @@ __all__ = ["modal_superposition", "ModalStep", "rayleigh_modal_damping"]
 
 
 @njit(cache=True)
-def modal_steps(q, qd, qdd, P, omega2, cdamp, kinv, coef, s0, every, field_every, first, first_field,
-                U, V, A, UF):
+def modal_steps(q, qd, qdd, P, omega2, cdamp, kinv, coef, s0, every, field_every, ptr, ind, val, Yu, Yv, Ya, UF):
     """Advance the decoupled modal equations over the modal loads ``P (nb, n)`` of steps
     ``s0 + 1 .. s0 + nb``: ``dq_i = (P_i - w_i^2 q_i + (c2 qd + c3 qdd)_i + 2 zeta_i w_i
     (c4 qd + c5 qdd)_i) / (w_i^2 + c1 2 zeta_i w_i + c0)``, then the Newmark update."""
@@ -51,7 +50,7 @@ def modal_steps(q, qd, qdd, P, omega2, cdamp, kinv, coef, s0, every, field_every
         for i in range(n):
             dq[i] = (P[s, i] - omega2[i] * q[i] + hm[i] + cdamp[i] * hc[i]) * kinv[i]
         newmark_corrector(q, qd, qdd, dq, coef, q, qd, qdd)
-        record_sample(s0 + 1 + s, q, qd, qdd, every, field_every, first, first_field, U, V, A, UF)
+        record_sample(s0 + 1 + s, q, qd, qdd, every, field_every, ptr, ind, val, Yu, Yv, Ya, UF)
 
 
 class ModalStep(core.StepSolver):
@@ -166,7 +165,7 @@ def modal_superposition(
     pre_seconds = _time.perf_counter() - t_pre
     loop_seconds = core.integrate(problem, step, state, recorder, progress)
 
-    Q = recorder.states
+    Q = recorder.states()
     info = dict(
         method="modal_superposition", nsteps=problem.nsteps, dt=dt, beta=beta, gamma=gamma, nfree=nf, nmodes=n,
         nprescribed=problem.npres, nrec=problem.nrec, precompute_seconds=pre_seconds, loop_seconds=loop_seconds,

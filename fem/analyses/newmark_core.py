@@ -10,9 +10,9 @@ have in common:
   :func:`newmark_corrector` (accelerations, velocities, displacements from the increment);
 * the external loads and prescribed support motion (:class:`TransientProblem`), in the free
   DOFs or projected on a basis (modes, a reduced hull);
-* output sampling: :func:`record_sample` (compiled) writes the states of the steps that are
-  multiples of ``output_every`` / ``field_every`` into the buffers of a :class:`SampleBlock`,
-  and :class:`OutputRecorder` turns them into probe histories and fields;
+* output sampling: :func:`record_sample` (compiled) stores the probes of the steps that are
+  multiples of ``output_every`` and the fields every ``field_every`` steps into the arrays
+  of an :class:`OutputRecorder`, which gives the probe histories and fields;
 * the stepping loop :func:`integrate`, which hands blocks of steps to a :class:`StepSolver`.
 
 A path differs from the others only by its :class:`StepSolver`: how one step's equations are
@@ -86,7 +86,7 @@ __all__ = [
 ]
 
 BLOCK_STEPS = 4096  # most steps per block handed to a step solver
-BLOCK_VALUES = 1 << 21  # most values (steps x unknowns) of one block's load or sample buffer
+BLOCK_VALUES = 1 << 17  # most values (steps x unknowns) of one block of loads
 
 
 # --------------------------------------------------------------------------- options
@@ -239,16 +239,27 @@ def newmark_corrector(u, v, a, du, coef, u_new, v_new, a_new):
 
 
 @njit(cache=True)
-def record_sample(step, u, v, a, every, field_every, first, first_field, U, V, A, UF):
-    """Store the state of ``step`` if it is sampled: probes every ``every`` steps (row
-    ``step // every - first`` of ``U, V, A``), fields every ``field_every`` steps (0 = never)."""
+def record_sample(step, u, v, a, every, field_every, ptr, ind, val, Yu, Yv, Ya, UF):
+    """Sample the state of ``step``: every ``every`` steps the probes ``Y[step // every] = P x``
+    of ``x = u, v, a`` with ``P`` in CSR form ``(ptr, ind, val)``; every ``field_every`` steps
+    (0 = never) the displacement ``UF[step // field_every] = u``."""
     if step % every == 0:
-        k = step // every - first
-        U[k] = u
-        V[k] = v
-        A[k] = a
+        k = step // every
+        for r in range(ptr.shape[0] - 1):
+            su = 0.0
+            sv = 0.0
+            sa = 0.0
+            for p in range(ptr[r], ptr[r + 1]):
+                j = ind[p]
+                w = val[p]
+                su += w * u[j]
+                sv += w * v[j]
+                sa += w * a[j]
+            Yu[k, r] = su
+            Yv[k, r] = sv
+            Ya[k, r] = sa
     if field_every > 0 and step % field_every == 0:
-        UF[step // field_every - first_field] = u
+        UF[step // field_every] = u
 
 
 # ------------------------------------------------------------------ checks, helpers
@@ -483,34 +494,32 @@ class TransientProblem:
 
 
 class SampleBlock:
-    """Sample buffers for the steps ``s0 + 1 .. s1`` of one block (see :func:`record_sample`).
+    """The sampling a step solver passes on: it calls
+    ``record_sample(step, u, v, a, *samples.args)`` after each step (``args`` are the
+    recorder's ``(every, field_every, ptr, ind, val, Yu, Yv, Ya, UF)``)."""
 
-    ``args`` is the tail of :func:`record_sample`'s arguments:
-    ``(every, field_every, first, first_field, U, V, A, UF)``.
-    """
-
-    def __init__(self, s0: int, s1: int, n: int, every: int, field_every: int):
-        self.first = s0 // every + 1
-        count = s1 // every - s0 // every
-        self.first_field = s0 // field_every + 1 if field_every else 0
-        nfield = s1 // field_every - s0 // field_every if field_every else 0
-        self.U, self.V, self.A = np.empty((count, n)), np.empty((count, n)), np.empty((count, n))
-        self.UF = np.empty((nfield, n))
-        self.args = (every, field_every, self.first, self.first_field, self.U, self.V, self.A, self.UF)
+    def __init__(self, args: tuple):
+        self.args = args
 
 
 class OutputRecorder:
-    """Probe histories and fields from the sampled states of a step solver.
+    """Probe histories and fields of a run, sampled by :func:`record_sample`.
 
     Parameters
     ----------
     problem : TransientProblem
+    n : int
+        Unknowns of the step solver's state.
     B_state : (nrec, n) sparse/dense or None
-        Probes from the solver's state coordinates (``B`` itself, or ``B @ basis``).
+        Probes from the solver's state coordinates (``B`` itself, or ``B @ basis``); None:
+        no free-DOF contribution.
     to_field : callable (n,) -> (nf,) or None
         Free-DOF field of a state (None: the state is the field).
     keep_states : bool
-        Also keep the sampled states themselves (``states``: (nout, n) each).
+        Also sample the states themselves (``states()``: (nout, n) each of u, v, a).
+
+    ``samples`` (:class:`SampleBlock`) holds the tail of :func:`record_sample`'s arguments
+    that a step solver passes on: ``(every, field_every, ptr, ind, val, Yu, Yv, Ya, UF)``.
     """
 
     def __init__(self, problem: TransientProblem, n: int, B_state=None, to_field=None, keep_states: bool = False):
@@ -519,40 +528,36 @@ class OutputRecorder:
         self.n = n
         self.every, self.field_every = int(opt.output_every), int(opt.field_every)
         self.nout = problem.nsteps // self.every + 1
-        self.B = B_state
+        self.nrec = problem.nrec
+        P = sp.csr_matrix((self.nrec, n)) if B_state is None else sp.csr_matrix(B_state, dtype=float)
+        if keep_states:
+            P = sp.vstack([P, sp.identity(n, format="csr")], format="csr")
+        P.sort_indices()
         self.to_field = to_field
-        self.Y = {q: np.zeros((self.nout, problem.nrec)) for q in "uva"}
-        self.states = {q: np.empty((self.nout, n)) for q in "uva"} if keep_states else None
-        self.fields: list = []
-
-    def block(self, s0: int, s1: int) -> SampleBlock:
-        """Empty buffers for the steps ``s0 + 1 .. s1`` (``s0 = -1``: the initial state)."""
-        return SampleBlock(s0, s1, self.n, self.every, self.field_every)
-
-    def store(self, blk: SampleBlock) -> None:
-        """Probe histories and fields of a filled block."""
-        rows = slice(blk.first, blk.first + blk.U.shape[0])
-        for q, X in zip("uva", (blk.U, blk.V, blk.A)):
-            if self.B is not None and X.shape[0]:
-                self.Y[q][rows] = np.asarray(self.B @ X.T).T
-            if self.states is not None:
-                self.states[q][rows] = X
-        times = self.problem.times
-        for i in range(blk.UF.shape[0]):
-            x = blk.UF[i]
-            self.fields.append((times[(blk.first_field + i) * self.field_every],
-                                x.copy() if self.to_field is None else self.to_field(x)))
+        self._Y = [np.zeros((self.nout, P.shape[0])) for _ in range(3)]
+        nfield = problem.nsteps // self.field_every + 1 if self.field_every else 0
+        self._UF = np.empty((nfield, n))
+        self.samples = SampleBlock((self.every, self.field_every, P.indptr.astype(np.int64),
+                                    P.indices.astype(np.int64), P.data.astype(float), *self._Y, self._UF))
 
     def record_initial(self, u, v, a) -> None:
-        blk = self.block(-1, 0)
-        record_sample(0, u, v, a, *blk.args)
-        self.store(blk)
+        record_sample(0, u, v, a, *self.samples.args)
+
+    def states(self) -> dict[str, np.ndarray]:
+        """Sampled states ``{"u", "v", "a"}`` (nout, n) (``keep_states`` runs)."""
+        return {q: Y[:, self.nrec:] for q, Y in zip("uva", self._Y)}
+
+    def fields(self) -> list:
+        """``[(t, (nf,) displacement field)]`` every ``field_every`` steps."""
+        times = self.problem.times
+        return [(times[k * self.field_every], self._UF[k].copy() if self.to_field is None else
+                 self.to_field(self._UF[k])) for k in range(self._UF.shape[0])]
 
     def outputs(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """Sample times and ``{"u", "v", "a"}`` probe histories with the prescribed DOFs' part."""
         p = self.problem
         steps = np.arange(self.nout) * self.every
-        Y = self.Y
+        Y = {q: np.ascontiguousarray(Yq[:, :self.nrec]) for q, Yq in zip("uva", self._Y)}
         if p.Bp is not None and p.hist is not None:
             for j, q in enumerate("uva"):
                 Y[q] = Y[q] + (p.Bp @ p.hist[j][steps].T).T
@@ -577,7 +582,7 @@ class StepSolver(abc.ABC):
 
     A solver integrates ``n`` unknowns; :func:`integrate` gives it the effective loads of a
     block of steps in those coordinates (``TransientProblem.external_rows``, projected when
-    ``n != nf``) and the sample buffers of the block.
+    the problem has a basis) and the recorder's :class:`SampleBlock`.
     """
 
     n: int
@@ -586,9 +591,9 @@ class StepSolver(abc.ABC):
     def advance(self, s0: int, loads: np.ndarray, state: NewmarkState, samples: SampleBlock) -> None:
         """Advance ``state`` from step ``s0`` over ``loads.shape[0]`` steps.
 
-        ``loads[j]`` is the effective external load at step ``s0 + 1 + j``. After each step
-        the solver calls :func:`record_sample` ``(step, u, v, a, *samples.args)`` and updates
-        ``state`` with :func:`newmark_corrector`. Raises ModelError on a failed step.
+        ``loads[j]`` is the effective external load at step ``s0 + 1 + j``. Each step updates
+        ``state`` with :func:`newmark_corrector` and then calls
+        :func:`record_sample` ``(step, u, v, a, *samples.args)``. Raises ModelError on a failed step.
         """
 
     def block_limit(self) -> int:
@@ -622,9 +627,7 @@ def integrate(problem: TransientProblem, solver: StepSolver, state: NewmarkState
         s1 = min(nsteps, step + size)
         if progress is not None:
             s1 = min(s1, (step // pevery + 1) * pevery)
-        blk = recorder.block(step, s1)
-        solver.advance(step, problem.external_rows(step + 1, s1 + 1), state, blk)
-        recorder.store(blk)
+        solver.advance(step, problem.external_rows(step + 1, s1 + 1), state, recorder.samples)
         step = s1
         if progress is not None:
             progress(step, nsteps)
@@ -635,5 +638,5 @@ def transient_result(recorder: OutputRecorder, loop_seconds: float, info: dict) 
     """Assemble the result of a run from its recorder."""
     times, Y = recorder.outputs()
     nsteps = recorder.problem.nsteps
-    return TransientResult(time=times, outputs=Y, fields=recorder.fields,
+    return TransientResult(time=times, outputs=Y, fields=recorder.fields(),
                            steps_per_second=nsteps / loop_seconds if loop_seconds > 0 else math.inf, info=info)

@@ -71,7 +71,7 @@ def raise_step_failure(fail, u_fail, problem: TransientProblem, sysc: NonlinearS
 @njit(cache=True)
 def dense_newton_steps(K, M, C, Df, Dd, ext, dp, dvp, u, v, a, coef, skind, soff, spar, dkind, doff, dpar,
                        tol_f, tol_d, max_iter, mode, refactor_after, s0, iters, hist, refs, LU, piv, flags, info,
-                       every, field_every, first, first_field, U, V, A, UF):
+                       every, field_every, ptr, ind, val, Yu, Yv, Ya, UF):
     """Advance ``ext.shape[0]`` steps from global step ``s0`` (state u, v, a updated in place).
 
     Newton-Raphson on the increment with the iteration and criteria of
@@ -219,7 +219,7 @@ def dense_newton_steps(K, M, C, Df, Dd, ext, dp, dvp, u, v, a, coef, skind, soff
         a[:] = an
         refs[0] = max(refs[0], max(norm2(ext[j]), max(norm2(fin), norm2(fint))))
         refs[1] = max(refs[1], norm2(u))
-        record_sample(step, u, v, a, every, field_every, first, first_field, U, V, A, UF)
+        record_sample(step, u, v, a, every, field_every, ptr, ind, val, Yu, Yv, Ya, UF)
 
 
 class DenseNewtonStep(StepSolver):
