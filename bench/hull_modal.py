@@ -25,7 +25,7 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CASE_DIR = os.path.join(ROOT, "cases", "tracked_hull")
-SIZES = {"default": None, "146k": 0.075, "1M": 0.022}
+SIZES = {"default": None, "146k": 0.06, "1M": 0.022}
 
 _CHILD = r"""
 import resource, subprocess, sys, time
