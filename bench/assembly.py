@@ -20,7 +20,7 @@ import numpy as np
 
 def run_one(n_elem: int) -> dict:
     from hullvib.assembly import assemble_model
-    from hullvib.case import Case
+    from hullvib.case import load_case
     from hullvib.mesh import Mesh
     from hullvib.model import build_model
 
@@ -42,7 +42,7 @@ def run_one(n_elem: int) -> dict:
             "beams": [{"set": "beams", "material": "steel", "section": {"shape": "tube", "d": 0.05, "t": 0.005}}],
             "springs": [{"set": "springs", "stiffness": [1e7] * 6}],
             "analysis": {"type": "modal"}}
-    case = Case(path="bench.toml", data=data)
+    case = load_case(data, name="bench.toml")  # validated, defaults filled
     t0 = time.perf_counter()
     model = build_model(case, mesh)
     t1 = time.perf_counter()

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from .errors import InputError
-from .schema import ANALYSIS_TYPES, DOF_NAMES, CaseFile, SchemaError, suggest, validate_case
+from .schema import ANALYSIS_TYPES, DOF_NAMES, CaseFile, SchemaError, validate_case
 
 __all__ = ["Case", "load_case", "DOF_NAMES", "ANALYSIS_TYPES", "SCHEMA"]
 
@@ -56,11 +56,6 @@ def _schema_view() -> dict[str, Any]:
 
 
 SCHEMA: dict[str, Any] = _schema_view()
-
-
-def _suggest(key: str, options) -> str:
-    """Kept for callers of the old name; see :func:`hullvib.schema.suggest`."""
-    return suggest(key, options)
 
 
 def _table_list(v) -> bool:

@@ -4,6 +4,10 @@ Everything a later stage needs is an array here; nothing downstream looks at the
 file again except the analysis options. Node sets are looked up by name in the mesh
 (node sets, or the nodes of a cell set). Reference nodes created for distributed
 masses (RBE3) are appended after the mesh nodes.
+
+The case is one that :func:`hullvib.case.load_case` validated: keys, types, ranges and the
+plain defaults are the schema's (:mod:`hullvib.schema`); only what needs the mesh (set
+names, element lengths, beam orientations, one-node sets) is checked here.
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ import numpy as np
 from .case import DOF_NAMES, Case
 from .errors import InputError
 from .mesh import Mesh
+from .schema import suggest
 
 
 @dataclass
@@ -100,9 +105,7 @@ def node_set(case: Case, mesh: Mesh, name: str, key: str) -> np.ndarray:
     try:
         nodes = mesh.nodes_of(name)
     except KeyError:
-        from .case import _suggest
-
-        raise case.error(key, f"set '{name}' not found in the mesh{_suggest(name, mesh.set_names())}") from None
+        raise case.error(key, f"set '{name}' not found in the mesh{suggest(name, mesh.set_names())}") from None
     if len(nodes) == 0:
         raise case.error(key, f"set '{name}' has no nodes")
     return nodes
@@ -110,9 +113,7 @@ def node_set(case: Case, mesh: Mesh, name: str, key: str) -> np.ndarray:
 
 def _line_cells(case: Case, mesh: Mesh, name: str, key: str) -> np.ndarray:
     if name not in mesh.cell_sets:
-        from .case import _suggest
-
-        hint = " (it is a node set; give 2-node line cells)" if name in mesh.node_sets else _suggest(name, mesh.set_names())
+        hint = " (it is a node set; give 2-node line cells)" if name in mesh.node_sets else suggest(name, mesh.set_names())
         raise case.error(key, f"cell set '{name}' not found in the mesh{hint}")
     idx = mesh.cells_of(name, "line")
     if len(idx) == 0:
@@ -120,30 +121,12 @@ def _line_cells(case: Case, mesh: Mesh, name: str, key: str) -> np.ndarray:
     return idx
 
 
-def _material(case: Case, name: str, key: str) -> dict:
-    mats = case.get("materials", {})
-    if name not in mats:
-        from .case import _suggest
-
-        raise case.error(key, f"material '{name}' is not defined{_suggest(name, mats)}")
-    m = dict(mats[name])
-    m.setdefault("rho", 0.0)
-    m.setdefault("G", m["E"] / (2.0 * (1.0 + m["nu"])))
-    return m
-
-
-def _dof_list(case: Case, value, key: str) -> np.ndarray:
+def _dof_list(value) -> np.ndarray:
+    """Sorted DOF components 0..5 of ``"all"``, a DOF name or a list of names (names checked by the schema)."""
     if value == "all":
         return np.arange(6)
     items = [value] if isinstance(value, str) else value
-    out = []
-    for d in items:
-        if d not in DOF_NAMES:
-            from .case import _suggest
-
-            raise case.error(key, f"unknown DOF '{d}' (use {', '.join(DOF_NAMES)} or \"all\"){_suggest(d, DOF_NAMES)}")
-        out.append(DOF_NAMES.index(d))
-    return np.array(sorted(set(out)), dtype=np.int64)
+    return np.array(sorted({DOF_NAMES.index(d) for d in items}), dtype=np.int64)
 
 
 def build_model(case: Case, mesh: Mesh) -> Model:
@@ -165,14 +148,10 @@ def build_model(case: Case, mesh: Mesh) -> Model:
         key = f"beams[{i}]"
         idx = _line_cells(case, mesh, b["set"], f"{key}.set")
         conn = mesh.cells["line"][idx]
-        mat = _material(case, b["material"], f"{key}.material")
+        mat = case.data["materials"][b["material"]]
         sec = dict(b["section"])
-        shape = sec.pop("shape")
-        try:
-            props = section_properties(shape, **sec)
-        except (ValueError, TypeError) as exc:
-            raise case.error(f"{key}.section", str(exc)) from None
-        shear = b.get("shear", True)
+        props = section_properties(sec.pop("shape"), **sec)
+        shear = b["shear"]
         xyz = mesh.points[conn]
         if "orientation" in b:
             orient = np.tile(np.array(b["orientation"], float), (len(conn), 1))
@@ -208,12 +187,8 @@ def build_model(case: Case, mesh: Mesh) -> Model:
         key = f"shells[{i}]"
         name = s["set"]
         if name not in mesh.cell_sets:
-            from .case import _suggest
-
-            raise case.error(f"{key}.set", f"cell set '{name}' not found in the mesh{_suggest(name, mesh.set_names())}")
-        mat = _material(case, s["material"], f"{key}.material")
-        if not s["thickness"] > 0:
-            raise case.error(f"{key}.thickness", f"must be positive, got {s['thickness']}")
+            raise case.error(f"{key}.set", f"cell set '{name}' not found in the mesh{suggest(name, mesh.set_names())}")
+        mat = case.data["materials"][s["material"]]
         found = False
         for kind, gname in (("quad", "quad"), ("triangle", "tria")):
             idx = mesh.cells_of(name, kind)
@@ -222,7 +197,7 @@ def build_model(case: Case, mesh: Mesh) -> Model:
             found = True
             conn = mesh.cells[kind][idx]
             ne = len(conn)
-            p = dict(thickness=np.full(ne, float(s["thickness"])), offset=np.full(ne, float(s.get("offset", 0.0))),
+            p = dict(thickness=np.full(ne, float(s["thickness"])), offset=np.full(ne, float(s["offset"])),
                      E=np.full(ne, mat["E"]), nu=np.full(ne, mat["nu"]), rho=np.full(ne, mat["rho"]))
             groups_parts.setdefault(gname, []).append((conn, p, np.full(ne, set_index(name)), idx))
         if not found:
@@ -234,16 +209,8 @@ def build_model(case: Case, mesh: Mesh) -> Model:
         if "law" in s:
             _nonlinear_entry(case, mesh, s, key, "nl_spring", groups_parts, set_index)
             continue
-        if "stiffness" not in s:
-            raise case.error(f"{key}.stiffness", "required key is missing (or give law = {...} for a nonlinear spring)")
         k = np.array(s["stiffness"], float)
-        if (k < 0).any():
-            raise case.error(f"{key}.stiffness", f"must not be negative, got {list(k)}")
-        axes_kind = s.get("axes", "global")
-        if axes_kind not in ("global", "element"):
-            raise case.error(f"{key}.axes", f"must be 'global' or 'element', got '{axes_kind}'")
-        if ("set" in s) == ("nodes" in s):
-            raise case.error(key, "give exactly one of 'set' (2-node cells) or 'nodes' (springs to ground)")
+        axes_kind = s["axes"]
         if "set" in s:
             idx = _line_cells(case, mesh, s["set"], f"{key}.set")
             conn = mesh.cells["line"][idx]
@@ -254,8 +221,6 @@ def build_model(case: Case, mesh: Mesh) -> Model:
             groups_parts.setdefault("spring", []).append((conn, p, np.full(ne, set_index(s["set"])), idx))
         else:
             nodes = node_set(case, mesh, s["nodes"], f"{key}.nodes")
-            if axes_kind == "element":
-                raise case.error(f"{key}.axes", "springs to ground have no element axis; use 'global'")
             ne = len(nodes)
             groups_parts.setdefault("ground_spring", []).append(
                 (nodes[:, None], {"k": np.tile(k, (ne, 1))}, np.full(ne, set_index(s["nodes"])), None))
@@ -263,18 +228,10 @@ def build_model(case: Case, mesh: Mesh) -> Model:
     # dampers: linear per-DOF viscous (2-node or to ground) or a nonlinear law along one DOF
     for i, d in enumerate(case.get("dampers", [])):
         key = f"dampers[{i}]"
-        if ("set" in d) == ("nodes" in d):
-            raise case.error(key, "give exactly one of 'set' (2-node cells) or 'nodes' (dampers to ground)")
         if "law" in d:
             _nonlinear_entry(case, mesh, d, key, "nl_damper", groups_parts, set_index)
             continue
-        if "damping" not in d:
-            raise case.error(f"{key}.damping", "required key is missing (or give law = {...} and dof)")
         c = np.array(d["damping"], float)
-        if (c < 0).any():
-            raise case.error(f"{key}.damping", f"must not be negative, got {list(c)}")
-        if d.get("axes", "global") != "global":
-            raise case.error(f"{key}.axes", "dampers act in global axes only")
         if "set" in d:
             idx = _line_cells(case, mesh, d["set"], f"{key}.set")
             conn = mesh.cells["line"][idx]
@@ -317,24 +274,17 @@ def build_model(case: Case, mesh: Mesh) -> Model:
         key = f"masses[{i}]"
         nodes = node_set(case, mesh, m["nodes"], f"{key}.nodes")
         mass = float(m["mass"])
-        if not mass > 0:
-            raise case.error(f"{key}.mass", f"must be positive, got {mass}")
-        inertia = np.array(m.get("inertia", [0.0, 0.0, 0.0]), float)
-        if (inertia < 0).any():
-            raise case.error(f"{key}.inertia", f"must not be negative, got {list(inertia)}")
-        how = m.get("distribute", "rbe3")
-        label = m.get("name", m["nodes"])
+        inertia = np.array(m["inertia"], float) if "inertia" in m else np.zeros(3)  # absent: distribute = "equal"
+        how = m["distribute"]
+        label = m["name"]
         if len(nodes) == 1 and "at" not in m:
             point_mass[0][nodes[0], :3] += mass
             point_mass[0][nodes[0], 3:] += inertia
             mass_items.append(dict(name=label, mass=mass, node=int(nodes[0]), at=mesh.points[nodes[0]].tolist()))
         elif how == "equal":
-            if "inertia" in m or "at" in m:
-                raise case.error(f"{key}.distribute", "'equal' spreads the mass over the nodes; 'inertia' and 'at' "
-                                 "need distribute = \"rbe3\"")
             point_mass[0][nodes, :3] += mass / len(nodes)
             mass_items.append(dict(name=label, mass=mass, node=None, at=mesh.points[nodes].mean(axis=0).tolist()))
-        elif how == "rbe3":
+        else:  # "rbe3"
             at = np.array(m.get("at", mesh.points[nodes].mean(axis=0)), float)
             ref = n_total
             n_total += 1
@@ -346,8 +296,6 @@ def build_model(case: Case, mesh: Mesh) -> Model:
             rbe3.append(DistributingLink(ref, nodes, np.ones(len(nodes))))
             node_labels[ref] = f"mass '{label}' reference node"
             mass_items.append(dict(name=label, mass=mass, node=ref, at=at.tolist()))
-        else:
-            raise case.error(f"{key}.distribute", f"must be 'rbe3' or 'equal', got '{how}'")
 
     for i, d in enumerate(case.get("distributing_links", [])):
         key = f"distributing_links[{i}]"
@@ -375,29 +323,20 @@ def build_model(case: Case, mesh: Mesh) -> Model:
     for i, s in enumerate(case.get("supports", [])):
         key = f"supports[{i}]"
         nodes = node_set(case, mesh, s["nodes"], f"{key}.nodes")
-        dofs = _dof_list(case, s.get("fix", "all"), f"{key}.fix")
-        driven = s.get("driven")
-        if driven is not None and driven != "terrain":
-            raise case.error(f"{key}.driven", f"must be 'terrain', got '{driven}'")
-        supports.append(Support(s["nodes"], nodes, dofs, driven))
+        supports.append(Support(s["nodes"], nodes, _dof_list(s["fix"]), s.get("driven")))
 
     force = np.zeros(6 * nn)
     gravity = np.zeros(3)
     for i, ld in enumerate(case.get("loads", [])):
-        key = f"loads[{i}]"
         if "gravity" in ld:
             gravity = gravity + np.array(ld["gravity"], float)
-        if "force" in ld or "moment" in ld:
-            if "nodes" not in ld:
-                raise case.error(f"{key}.nodes", "required with 'force' or 'moment'")
-            nodes = node_set(case, mesh, ld["nodes"], f"{key}.nodes")
-            share = 1.0 / len(nodes) if ld.get("total", False) else 1.0
+        if "force" in ld or "moment" in ld:  # present only when given (the schema then requires nodes)
+            nodes = node_set(case, mesh, ld["nodes"], f"loads[{i}].nodes")
+            share = 1.0 / len(nodes) if ld["total"] else 1.0
             f6 = np.zeros(6)
             f6[:3] = ld.get("force", [0.0, 0.0, 0.0])
             f6[3:] = ld.get("moment", [0.0, 0.0, 0.0])
             force.reshape(nn, 6)[nodes] += share * f6
-        elif "gravity" not in ld:
-            raise case.error(key, "a load needs 'force', 'moment' or 'gravity'")
 
     return Model(points=all_points, n_mesh_nodes=n_mesh, groups=groups, element_sets=element_sets,
                  point_mass=pmass, rigid_links=rbe2, distributing_links=rbe3, supports=supports,
@@ -412,15 +351,8 @@ def _nonlinear_entry(case: Case, mesh: Mesh, entry: dict, key: str, kind: str, g
     """
     from .elements import nonlinear_spring as nls
 
-    if "dof" not in entry:
-        raise case.error(f"{key}.dof", "a nonlinear law acts along one DOF: give dof = \"uz\" (or ux ... rz)")
-    dof = _dof_list(case, entry["dof"], f"{key}.dof")
-    if len(dof) != 1:
-        raise case.error(f"{key}.dof", "give exactly one DOF")
-    try:
-        law = nls.make_spring_law(entry["law"]) if kind == "nl_spring" else nls.make_damper_law(entry["law"])
-    except (ValueError, TypeError) as exc:
-        raise case.error(f"{key}.law", str(exc)) from None
+    dof = DOF_NAMES.index(entry["dof"])
+    law = nls.make_spring_law(entry["law"]) if kind == "nl_spring" else nls.make_damper_law(entry["law"])
     if "set" in entry:
         idx = _line_cells(case, mesh, entry["set"], f"{key}.set")
         conn = mesh.cells["line"][idx]
@@ -433,7 +365,7 @@ def _nonlinear_entry(case: Case, mesh: Mesh, entry: dict, key: str, kind: str, g
         ground = np.ones(len(conn), bool)
     ne = len(conn)
     groups_parts.setdefault(kind, []).append(
-        (conn, {"dof": np.full(ne, dof[0]), "law": np.zeros(ne, np.int64), "ground": ground, "laws": [law]},
+        (conn, {"dof": np.full(ne, dof), "law": np.zeros(ne, np.int64), "ground": ground, "laws": [law]},
          np.full(ne, set_index(name)), None))
 
 

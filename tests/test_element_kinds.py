@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from hullvib.assembly import assemble_model
-from hullvib.case import Case
+from hullvib.case import load_case
 from hullvib.elements.kinds import ELEMENT_KINDS, VTK_CELL_BY_NODE_COUNT
 from hullvib.elements.stress_recovery import element_results
 from hullvib.mesh import Mesh
@@ -36,7 +36,7 @@ def mixed_model():
             "dampers": [{"set": "dampers", "damping": [1e3] * 6}, {"nodes": "corner", "damping": [5e2] * 6},
                         {"nodes": "corner", "law": {"type": "quadratic", "c": 100.0}, "dof": "uz"}],
             "analysis": {"type": "modal"}}
-    return build_model(Case(path="kinds.toml", data=data), mesh)
+    return build_model(load_case(data, name="kinds.toml"), mesh)
 
 
 def rigid_body_modes(points):

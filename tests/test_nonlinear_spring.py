@@ -7,9 +7,11 @@ from scipy.interpolate import PchipInterpolator
 from hullvib.elements.nonlinear_spring import (
     NonlinearElements,
     SpringOutOfRange,
+    TableLaw,
     make_damper_law,
     make_spring_law,
 )
+from hullvib.schema import SchemaError, validate_case
 
 X = [0.0, 0.03, 0.045, 0.06, 0.09, 0.12, 0.15]
 Y = [0.0, 2845.0, 11845.0, 21400.0, 40510.0, 66760.0, 135760.0]
@@ -103,7 +105,15 @@ def test_group_shares_law_objects():
     F, k = els.spring_forces(np.array([1.0, 1.0, 2.0, 2.0]))
     np.testing.assert_allclose(F, [1, 3, 2, 6])
     np.testing.assert_allclose(k, [1, 3, 1, 3])
-    assert len(els._spring_groups) == 2
+    kinds, offsets, params = els.packed()[0]
+    assert offsets[0] == offsets[2] and offsets[1] == offsets[3] and offsets[0] != offsets[1]
+    assert params.size == a.packed().size + b.packed().size  # each shared law stored once
+
+
+def _law_case(table: str, law: dict) -> dict:
+    """A minimal case with one nonlinear spring or damper carrying ``law``."""
+    return {"mesh": {"file": "frame.inp"}, table: [{"set": "suspension", "law": law, "dof": "uz"}],
+            "analysis": {"type": "static"}}
 
 
 @pytest.mark.parametrize("spec, key", [
@@ -120,9 +130,11 @@ def test_group_shares_law_objects():
     ({"type": "hydrogas", "p0": 1e6, "area": 0.01}, "law.volume"),
     ({"type": "linear"}, "law.k"),
 ])
-def test_bad_spring_specs_name_the_key(spec, key):
-    with pytest.raises(ValueError, match=f"^{key.replace('.', '[.]')}:"):
-        make_spring_law(spec)
+def test_bad_spring_laws_are_rejected_at_load_naming_the_key(spec, key):
+    # the law keys are checked once, by the case schema; make_spring_law builds from a checked table
+    with pytest.raises(SchemaError) as err:
+        validate_case(_law_case("springs", spec))
+    assert err.value.key == f"springs[0].{key}"
 
 
 @pytest.mark.parametrize("spec, key", [
@@ -131,6 +143,18 @@ def test_bad_spring_specs_name_the_key(spec, key):
     ({"type": "linear", "c": -1.0}, "law.c"),
     ({"type": "linear"}, "law.c"),
 ])
-def test_bad_damper_specs_name_the_key(spec, key):
-    with pytest.raises(ValueError, match=f"^{key.replace('.', '[.]')}:"):
-        make_damper_law(spec)
+def test_bad_damper_laws_are_rejected_at_load_naming_the_key(spec, key):
+    with pytest.raises(SchemaError) as err:
+        validate_case(_law_case("dampers", spec))
+    assert err.value.key == f"dampers[0].{key}"
+
+
+@pytest.mark.parametrize("deflection, force, interpolation, word", [
+    ([0.0], [0.0], "pchip", "at least 2"),
+    ([0.0, 1.0, 1.0], [0.0, 1.0, 2.0], "pchip", "strictly increasing"),
+    ([0.0, 1.0], [0.0, 1.0, 2.0], "pchip", "entries"),
+    ([0.0, 1.0], [0.0, 1.0], "cubic", "pchip"),
+])
+def test_table_law_keeps_its_own_invariants(deflection, force, interpolation, word):
+    with pytest.raises(ValueError, match=word):
+        TableLaw(deflection, force, interpolation)

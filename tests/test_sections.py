@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from hullvib.elements.sections import section_properties
+from hullvib.schema import SchemaError, validate_case
 
 
 def test_circle():
@@ -88,23 +89,33 @@ def test_explicit_and_arrays():
     assert np.allclose(arr["Iy"], np.pi * d**4 / 64, rtol=1e-14)
 
 
-@pytest.mark.parametrize("shape, dims, word", [
-    ("circle", {}, "'d'"),
-    ("circle", {"d": 0.0}, "'d'"),
-    ("circle", {"d": -1.0}, "'d'"),
-    ("circle", {"d": np.nan}, "'d'"),
-    ("tube", {"d": 0.1}, "'t'"),
-    ("tube", {"d": 0.1, "t": 0.05}, "'t'"),
-    ("tube", {"d": 0.1, "t": 0.06}, "'t'"),
-    ("rect", {"b": 0.1, "h": -0.2}, "'h'"),
-    ("rect", {"b": 0.1, "h": 0.2, "t": 0.01}, "t"),
-    ("box", {"b": 0.1, "h": 0.2, "t": 0.05}, "'t'"),
-    ("box", {"b": 0.1, "h": 0.2}, "'t'"),
-    ("explicit", {"A": 1.0, "Iy": 1.0, "Iz": 1.0}, "'J'"),
-    ("explicit", {"A": 1.0, "Iy": 1.0, "Iz": 1.0, "J": 1.0, "Asy": -1.0}, "'Asy'"),
-    ("hexagon", {"d": 1.0}, "hexagon"),
-    ("circle", {"d": 1.0, "nu": 0.7}, "nu"),
+@pytest.mark.parametrize("shape, dims, key, word", [
+    ("circle", {}, "d", "'d'"),
+    ("circle", {"d": 0.0}, "d", "'d'"),
+    ("circle", {"d": -1.0}, "d", "'d'"),
+    ("circle", {"d": np.nan}, "d", "finite"),
+    ("tube", {"d": 0.1}, "t", "'t'"),
+    ("tube", {"d": 0.1, "t": 0.05}, "t", "'t'"),
+    ("tube", {"d": 0.1, "t": 0.06}, "t", "'t'"),
+    ("rect", {"b": 0.1, "h": -0.2}, "h", "'h'"),
+    ("rect", {"b": 0.1, "h": 0.2, "t": 0.01}, "t", "'t'"),
+    ("box", {"b": 0.1, "h": 0.2, "t": 0.05}, "t", "'t'"),
+    ("box", {"b": 0.1, "h": 0.2}, "t", "'t'"),
+    ("explicit", {"A": 1.0, "Iy": 1.0, "Iz": 1.0}, "J", "'J'"),
+    ("explicit", {"A": 1.0, "Iy": 1.0, "Iz": 1.0, "J": 1.0, "Asy": -1.0}, "Asy", "'Asy'"),
+    ("hexagon", {"d": 1.0}, "shape", "hexagon"),
+    ("circle", {"d": 1.0, "nu": 0.7}, "nu", "unknown key"),
 ])
-def test_bad_dimensions_raise(shape, dims, word):
-    with pytest.raises(ValueError, match=word):
-        section_properties(shape, **dims)
+def test_bad_sections_are_rejected_by_the_case_schema(shape, dims, key, word):
+    # section_properties computes; the shape, dimensions and wall thickness are checked once, at load
+    case = {"mesh": {"file": "frame.inp"}, "materials": {"steel": {"E": 210e9, "nu": 0.3}},
+            "beams": [{"set": "frame", "material": "steel", "section": {"shape": shape, **dims}}],
+            "analysis": {"type": "static"}}
+    with pytest.raises(SchemaError, match=word) as err:
+        validate_case(case)
+    assert err.value.key == f"beams[0].section.{key}"
+
+
+def test_poisson_ratio_of_the_shear_coefficient_is_checked():
+    with pytest.raises(ValueError, match="nu"):
+        section_properties("circle", d=1.0, nu=0.7)

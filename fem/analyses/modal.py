@@ -62,9 +62,18 @@ def linearised_stiffness(prep):
     return tangent_stiffness(system, u0), where
 
 
+def backend_name(solver: str) -> str:
+    """The factorisation backend reported for ``solver``: itself, or for ``"auto"`` the first installed
+    general (not Cholesky-only) backend of :data:`hullvib.linalg.AUTO_ORDER`."""
+    from ..linalg import POSITIVE_DEFINITE_ONLY, available_solvers
+
+    if solver != "auto":
+        return solver
+    return next(name for name in available_solvers() if name not in POSITIVE_DEFINITE_ONLY)
+
+
 def run_modal(prep):
     """Modal analysis of a :class:`hullvib.prepare.PreparedModel` -> :class:`hullvib.results.ModalResult`."""
-    from ..linalg import _pick_solver
     from ..mode_classification import classify_modes
     from ..prepare import case_info, model_geometry
     from ..results import ModalResult, frozen_mapping
@@ -92,7 +101,7 @@ def run_modal(prep):
     freq = np.sqrt(np.clip(omega2, 0.0, None)) / (2 * np.pi)
     phi_full = red.expand(phi)                                     # (ndof, n)
     shapes = phi_full.T.reshape(nmodes, model.n_nodes, 6)
-    solver_name = _pick_solver(opt["solver"])
+    solver_name = backend_name(opt["solver"])
     summary = {"frequencies_hz": freq.tolist(), "method": opt["method"], "solver": solver_name}
     if info:
         summary["subspace"] = {k: v for k, v in info.items() if isinstance(v, (int, float, bool, str))}

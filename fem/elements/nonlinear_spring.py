@@ -51,8 +51,6 @@ from __future__ import annotations
 
 import abc
 
-import math
-
 import numpy as np
 from numba import njit
 
@@ -68,6 +66,8 @@ __all__ = [
     "SpringOutOfRange",
     "make_spring_law",
     "make_damper_law",
+    "SPRING_LAW_CLASSES",
+    "DAMPER_PARAMETERS",
     "pchip_slopes",
     "NonlinearElements",
     "LAW_TABLE",
@@ -248,41 +248,6 @@ class SpringOutOfRange(ModelError):
 
 
 # ----------------------------------------------------------------------- helpers
-
-
-def _finite_number(spec: dict, key: str, *, positive: bool = False, default=None) -> float:
-    if key not in spec:
-        if default is not None:
-            return float(default)
-        raise ValueError(f"law.{key}: required key is missing")
-    v = spec[key]
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise ValueError(f"law.{key}: must be a finite number, got {v!r}")
-    if positive and not v > 0:
-        raise ValueError(f"law.{key}: must be positive, got {v!r}")
-    return float(v)
-
-
-def _number_list(spec: dict, key: str) -> np.ndarray:
-    if key not in spec:
-        raise ValueError(f"law.{key}: required key is missing")
-    v = spec[key]
-    if not isinstance(v, (list, tuple, np.ndarray)) or len(v) == 0:
-        raise ValueError(f"law.{key}: must be a non-empty list of numbers, got {v!r}")
-    for i, x in enumerate(v):
-        if isinstance(x, bool) or not isinstance(x, (int, float, np.floating, np.integer)) or not math.isfinite(x):
-            raise ValueError(f"law.{key}: entry {i} is not a finite number ({x!r})")
-    return np.asarray(v, dtype=float)
-
-
-def _check_keys(spec: dict, allowed: tuple[str, ...]) -> None:
-    import difflib
-
-    for k in spec:
-        if k not in allowed:
-            close = difflib.get_close_matches(k, allowed, n=1, cutoff=0.6)
-            hint = f" (did you mean '{close[0]}'?)" if close else f" (allowed: {', '.join(allowed)})"
-            raise ValueError(f"law.{k}: unknown key{hint}")
 
 
 def pchip_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -503,48 +468,25 @@ class StopsLaw(SpringLaw):
         return np.array([self.k, self.jounce, self.rebound])
 
 
-def make_spring_law(spec: dict) -> SpringLaw:
-    """Build a spring law from the TOML table ``law = {...}`` (see the module docstring).
+#: the law class of each spring ``type`` except ``"linear"`` (a degree-1 polynomial)
+SPRING_LAW_CLASSES = {"table": TableLaw, "polynomial": PolynomialLaw, "hydrogas": HydrogasLaw, "contact": ContactLaw,
+                      "stops": StopsLaw}
 
-    Raises
-    ------
-    ValueError
-        ``"law.<key>: message"`` on a missing, unknown or bad key.
+
+def make_spring_law(spec: dict) -> SpringLaw:
+    """The spring law of a ``law = {type = ..., ...}`` table (see the module docstring).
+
+    The keys, their ranges and defaults are checked and filled by the case schema
+    (:data:`hullvib.schema.SPRING_LAWS`) when a case is loaded; a key missing here takes the
+    law class's default, and the classes keep their own invariants (a table's ordering).
     """
-    if not isinstance(spec, dict):
-        raise ValueError(f"law: must be a table like {{type = \"table\", ...}}, got {spec!r}")
-    kind = spec.get("type")
-    if kind is None:
-        raise ValueError("law.type: required key is missing (table, polynomial, hydrogas or linear)")
-    if kind == "table":
-        _check_keys(spec, ("type", "deflection", "force", "interpolation", "preload"))
-        interp = spec.get("interpolation", "pchip")
-        if not isinstance(interp, str):
-            raise ValueError(f"law.interpolation: must be 'pchip' or 'linear', got {interp!r}")
-        return TableLaw(_number_list(spec, "deflection"), _number_list(spec, "force"), interp,
-                        _finite_number(spec, "preload", default=0.0))
-    if kind == "polynomial":
-        _check_keys(spec, ("type", "coefficients"))
-        return PolynomialLaw(_number_list(spec, "coefficients"))
-    if kind == "hydrogas":
-        _check_keys(spec, ("type", "p0", "area", "volume", "n"))
-        n = _finite_number(spec, "n", positive=True, default=1.4)
-        return HydrogasLaw(_finite_number(spec, "p0", positive=True), _finite_number(spec, "area", positive=True),
-                           _finite_number(spec, "volume", positive=True), n)
-    if kind == "contact":
-        _check_keys(spec, ("type", "k", "gap"))
-        return ContactLaw(_finite_number(spec, "k", positive=True), _finite_number(spec, "gap", default=0.0))
-    if kind == "stops":
-        _check_keys(spec, ("type", "k", "jounce", "rebound"))
-        return StopsLaw(_finite_number(spec, "k", positive=True), _finite_number(spec, "jounce", positive=True),
-                        _finite_number(spec, "rebound", positive=True))
+    params = dict(spec)
+    kind = params.pop("type")
     if kind == "linear":
-        _check_keys(spec, ("type", "k"))
-        law = PolynomialLaw([0.0, _finite_number(spec, "k")])
+        law = PolynomialLaw([0.0, params["k"]])
         law.description = f"linear k {law.c[1]:g} N/m"
         return law
-    raise ValueError(f"law.type: must be 'table', 'polynomial', 'hydrogas', 'linear', 'contact' or 'stops', "
-                     f"got {kind!r}")
+    return SPRING_LAW_CLASSES[kind](**params)
 
 
 DAMPER_KINDS = {"linear": DAMPER_LINEAR, "quadratic": DAMPER_QUADRATIC, "bilinear": DAMPER_BILINEAR,
@@ -581,34 +523,15 @@ class DamperLaw:
         return F * np.asarray(velocity, dtype=float)
 
 
-def _nonnegative(spec: dict, key: str) -> float:
-    x = _finite_number(spec, key)
-    if x < 0:
-        raise ValueError(f"law.{key}: must not be negative, got {x!r}")
-    return x
+#: parameters of each damper law, in the order :class:`DamperLaw` packs them
+DAMPER_PARAMETERS = {"linear": ("c",), "quadratic": ("c",), "bilinear": ("jounce", "rebound"),
+                     "blow_off": ("jounce", "rebound", "knee_velocity", "jounce_after", "rebound_after")}
 
 
 def make_damper_law(spec: dict) -> DamperLaw:
-    """Build a damper law from ``law = {type = "linear" | "quadratic", c = ...}``."""
-    if not isinstance(spec, dict):
-        raise ValueError(f"law: must be a table like {{type = \"linear\", c = ...}}, got {spec!r}")
-    if "type" not in spec:
-        raise ValueError("law.type: required key is missing (linear, quadratic, bilinear or blow_off)")
-    if spec["type"] == "bilinear":
-        _check_keys(spec, ("type", "jounce", "rebound"))
-        return DamperLaw("bilinear", [_nonnegative(spec, "jounce"), _nonnegative(spec, "rebound")])
-    if spec["type"] == "blow_off":
-        _check_keys(spec, ("type", "jounce", "rebound", "knee_velocity", "jounce_after", "rebound_after"))
-        return DamperLaw("blow_off", [_nonnegative(spec, "jounce"), _nonnegative(spec, "rebound"),
-                                      _finite_number(spec, "knee_velocity", positive=True),
-                                      _nonnegative(spec, "jounce_after"), _nonnegative(spec, "rebound_after")])
-    _check_keys(spec, ("type", "c"))
-    c = _finite_number(spec, "c")
-    if c < 0:
-        raise ValueError(f"law.c: must not be negative, got {c!r}")
-    if spec["type"] not in ("linear", "quadratic"):
-        raise ValueError(f"law.type: must be 'linear' or 'quadratic', got {spec['type']!r}")
-    return DamperLaw(spec["type"], c)
+    """The damper law of a ``law = {type = ..., ...}`` table (keys and ranges checked by the case
+    schema, :data:`hullvib.schema.DAMPER_LAWS`, when a case is loaded)."""
+    return DamperLaw(spec["type"], [spec[name] for name in DAMPER_PARAMETERS[spec["type"]]])
 
 
 # ------------------------------------------------------------------ element group

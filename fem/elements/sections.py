@@ -30,31 +30,12 @@ from __future__ import annotations
 
 import numpy as np
 
-_SHAPE_DIMS = {
-    "circle": ("d",),
-    "tube": ("d", "t"),
-    "rect": ("b", "h"),
-    "box": ("b", "h", "t"),
-    "explicit": ("A", "Iy", "Iz", "J"),
-}
-_OPTIONAL_DIMS = {"explicit": ("Asy", "Asz")}
 
-
-def _positive(name: str, value, shape: str) -> np.ndarray:
-    if value is None:
-        raise ValueError(f"section '{shape}': missing dimension '{name}'")
-    arr = np.asarray(value, dtype=float)
-    if not np.all(np.isfinite(arr)) or np.any(arr <= 0.0):
-        raise ValueError(f"section '{shape}': dimension '{name}' must be a positive finite number, got {value!r}")
-    return arr
-
-
-def _shear_area(name: str, value, shape: str) -> np.ndarray:
+def _shear_area(value) -> np.ndarray:
+    """An explicit shear area; absent, 0 or inf: no shear deformation (inf)."""
     if value is None:
         return np.asarray(np.inf)
     arr = np.asarray(value, dtype=float)
-    if np.any(np.isnan(arr)) or np.any(arr < 0.0):
-        raise ValueError(f"section '{shape}': shear area '{name}' must be >= 0 (0 or inf: no shear deformation), got {value!r}")
     return np.where(arr == 0.0, np.inf, arr)
 
 
@@ -80,21 +61,15 @@ def section_properties(shape: str, **dims) -> dict:
     Raises
     ------
     ValueError
-        Unknown shape, unknown/missing/non-positive dimension, wall too thick.
+        A Poisson ratio ``nu`` outside (-1, 0.5]. The shape, the dimensions and the wall
+        thickness are checked by the case schema (:class:`hullvib.schema.Section`) when the
+        case is loaded; this function computes.
     """
-    if shape not in _SHAPE_DIMS:
-        raise ValueError(f"unknown section shape '{shape}'; expected one of {', '.join(_SHAPE_DIMS)}")
     dims = dict(dims)
-    nu = dims.pop("nu", 0.3)
-    allowed = set(_SHAPE_DIMS[shape]) | set(_OPTIONAL_DIMS.get(shape, ()))
-    unknown = sorted(set(dims) - allowed)
-    if unknown:
-        raise ValueError(f"section '{shape}': unknown dimension(s) {', '.join(unknown)}; "
-                         f"expected {', '.join(_SHAPE_DIMS[shape] + _OPTIONAL_DIMS.get(shape, ()))}")
-    nu = float(nu)
+    nu = float(dims.pop("nu", 0.3))
     if not -1.0 < nu <= 0.5:
         raise ValueError(f"section '{shape}': Poisson ratio 'nu' must lie in (-1, 0.5], got {nu}")
-    v = {name: _positive(name, dims.get(name), shape) for name in _SHAPE_DIMS[shape]}
+    v = {name: np.asarray(value, dtype=float) for name, value in dims.items()}
 
     if shape == "circle":
         d = v["d"]
@@ -104,9 +79,6 @@ def section_properties(shape: str, **dims) -> dict:
         Asy = Asz = 6.0 * (1.0 + nu) / (7.0 + 6.0 * nu) * A
     elif shape == "tube":
         d, t = v["d"], v["t"]
-        if np.any(t >= d / 2.0):
-            raise ValueError(f"section 'tube': wall thickness 't' must be less than d/2 "
-                             f"(use shape 'circle' for a solid bar), got t={dims['t']!r}, d={dims['d']!r}")
         di = d - 2.0 * t
         A = np.pi * (d**2 - di**2) / 4.0
         Iy = Iz = np.pi * (d**4 - di**4) / 64.0
@@ -124,9 +96,6 @@ def section_properties(shape: str, **dims) -> dict:
         Asy = Asz = 10.0 * (1.0 + nu) / (12.0 + 11.0 * nu) * A
     elif shape == "box":
         b, h, t = v["b"], v["h"], v["t"]
-        if np.any(2.0 * t >= np.minimum(b, h)):
-            raise ValueError(f"section 'box': wall thickness 't' must be less than min(b, h)/2, "
-                             f"got t={dims['t']!r}, b={dims['b']!r}, h={dims['h']!r}")
         bi, hi = b - 2.0 * t, h - 2.0 * t
         A = b * h - bi * hi
         Iy = (b * h**3 - bi * hi**3) / 12.0
@@ -136,8 +105,8 @@ def section_properties(shape: str, **dims) -> dict:
         Asy = 2.0 * b * t
     else:  # explicit
         A, Iy, Iz, J = v["A"], v["Iy"], v["Iz"], v["J"]
-        Asy = _shear_area("Asy", dims.get("Asy"), shape)
-        Asz = _shear_area("Asz", dims.get("Asz"), shape)
+        Asy = _shear_area(dims.get("Asy"))
+        Asz = _shear_area(dims.get("Asz"))
 
     out = {"A": A, "Iy": Iy, "Iz": Iz, "J": J, "Asy": Asy, "Asz": Asz}
     shape_out = np.broadcast_shapes(*(np.shape(x) for x in out.values()))
