@@ -12,7 +12,7 @@ Pure functions over the sampled histories of a run (uniform time step ``dt``):
   low-passed peaks and r.m.s.), :func:`shock_spectra` (maximax SRS);
 * crew stations (floor acceleration under a seat): :func:`crew_station_metrics`
   (seat SDOF, ISO 2631-1 metrics and absorbed power, :mod:`hullvib.post.crew`);
-* matplotlib Figures of the same (never pyplot) and :func:`save_figure`.
+* matplotlib Figures of the same (never pyplot); :func:`hullvib.post.plots.save_figure` writes them.
 
 Every statistic is returned as a plain dict of floats, ints, bools, strings, lists and
 ``None`` (for "never" or a non-finite value), ready for JSON.
@@ -34,8 +34,6 @@ import math
 
 import numpy as np
 
-from hullvib.io_utils import atomic_path
-
 from .absorbed_power import RIDE_LIMIT_W
 from .crew import SEAT_DAMPING, SEAT_MASS, SEAT_STIFFNESS, crew_comfort, seat_acceleration
 from .filters import lowpass
@@ -56,7 +54,6 @@ __all__ = [
     "probe_acceleration_figure",
     "srs_figure",
     "crew_seat_figure",
-    "save_figure",
 ]
 
 STANDARD_GRAVITY = 9.80665
@@ -656,11 +653,3 @@ def crew_seat_figure(time, seat_accel_dict: dict, metrics: dict | None = None, *
     ax.legend(loc="upper right", fontsize=7)
     fig.tight_layout()
     return fig
-
-
-def save_figure(fig, path: str, dpi: int = 110) -> str:
-    """Write ``fig`` as PNG to ``path`` atomically (:func:`hullvib.io_utils.atomic_path`);
-    returns ``path``."""
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=dpi, format="png")
-    return path

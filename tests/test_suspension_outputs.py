@@ -19,6 +19,7 @@ import pytest
 
 from hullvib.post.crew import crew_comfort
 from hullvib.post.shock import shock_response_spectrum
+from hullvib.post.plots import save_figure
 from hullvib.post.suspension import (
     STANDARD_GRAVITY,
     airborne_timeline_figure,
@@ -27,7 +28,6 @@ from hullvib.post.suspension import (
     element_columns,
     probe_acceleration_figure,
     probe_peaks,
-    save_figure,
     seat_accelerations,
     shock_spectra,
     srs_figure,
