@@ -34,8 +34,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.fft import irfft, next_fast_len, rfft, rfftfreq
 from scipy.signal import bilinear, lfilter
+
+from .signals import acceleration_record, filter_by_response
 
 __all__ = ["RIDE_LIMIT_W", "FT_PER_M", "absorbed_power_response", "absorbed_power_weighting",
            "absorbed_power_filtered", "absorbed_power"]
@@ -71,21 +72,13 @@ def absorbed_power_filtered(a, dt: float, method: str = "fft"):
     ``method="iir"`` is the causal bilinear (Tustin) recursion (the Chrono form),
     whose response is warped near Nyquist.
     """
-    x = np.asarray(a, dtype=float)
-    if x.ndim != 1 or x.size < 2:
-        raise ValueError(f"acceleration must be a 1-D array of >= 2 samples, got shape {x.shape}")
-    if not np.all(np.isfinite(x)):
-        raise ValueError("acceleration contains NaN or inf")
-    if not (np.isfinite(dt) and dt > 0.0):
-        raise ValueError(f"dt must be > 0, got {dt}")
+    x = acceleration_record(a, dt)
     if method == "iir":
         b, a_z = bilinear(FT_PER_M * _NUM, _DEN, fs=1.0 / dt)
         return lfilter(b, a_z, x)
     if method != "fft":
         raise ValueError(f"method must be 'fft' or 'iir', got {method!r}")
-    n = x.size
-    nfft = next_fast_len(n + int(math.ceil(35.0 / _SLOWEST_DECAY / dt)), real=True)
-    return irfft(rfft(x, nfft) * absorbed_power_response(rfftfreq(nfft, dt)), nfft)[:n]
+    return filter_by_response(x, dt, absorbed_power_response, _SLOWEST_DECAY)
 
 
 def absorbed_power(a, dt: float, method: str = "fft", skip: float = 0.0) -> float:

@@ -42,8 +42,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.fft import irfft, next_fast_len, rfft, rfftfreq
 from scipy.signal import bilinear, sosfilt
+
+from .signals import acceleration_record, filter_by_response
 
 __all__ = [
     "WEIGHTINGS",
@@ -182,22 +183,12 @@ def weighted_acceleration(a, dt: float, weighting: str = "k", method: str = "fft
     -------
     a_w : array (n,)
     """
-    x = np.asarray(a, dtype=float)
-    if x.ndim != 1 or x.size < 2:
-        raise ValueError(f"acceleration must be a 1-D array of >= 2 samples, got shape {x.shape}")
-    if not np.all(np.isfinite(x)):
-        raise ValueError("acceleration contains NaN or inf")
-    if not (np.isfinite(dt) and dt > 0.0):
-        raise ValueError(f"dt must be > 0, got {dt}")
+    x = acceleration_record(a, dt)
     if method == "iir":
         return sosfilt(_iir_sos(weighting, 1.0 / dt), x)
     if method != "fft":
         raise ValueError(f"method must be 'fft' or 'iir', got {method!r}")
-    n = x.size
-    pad = int(math.ceil(35.0 / _slowest_decay_rate(weighting) / dt))
-    nfft = next_fast_len(n + pad, real=True)
-    spectrum = rfft(x, nfft) * weighting_response(rfftfreq(nfft, dt), weighting)
-    return irfft(spectrum, nfft)[:n]
+    return filter_by_response(x, dt, lambda f_hz: weighting_response(f_hz, weighting), _slowest_decay_rate(weighting))
 
 
 def comfort_bands(a_w: float) -> tuple[str, ...]:

@@ -39,6 +39,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import lfilter
 
+from .signals import acceleration_record
+
 __all__ = ["ShockSpectrum", "srs_frequencies", "srs_upper_frequency", "srs_coefficients",
            "shock_response_spectrum"]
 
@@ -126,13 +128,7 @@ def shock_response_spectrum(accel, dt: float, f_n, Q: float = 10.0) -> ShockSpec
     -------
     ShockSpectrum
     """
-    x = np.asarray(accel, dtype=float)
-    if x.ndim != 1 or x.size < 2:
-        raise ValueError(f"acceleration must be a 1-D array of >= 2 samples, got shape {x.shape}")
-    if not np.all(np.isfinite(x)):
-        raise ValueError("acceleration contains NaN or inf")
-    if not (np.isfinite(dt) and dt > 0.0):
-        raise ValueError(f"dt must be > 0, got {dt}")
+    x = acceleration_record(accel, dt)
     f_n = np.atleast_1d(np.asarray(f_n, dtype=float))
     b, a = srs_coefficients(f_n, dt, Q)
     n_res = int(math.ceil(1.0 / (f_n.min() * dt))) + 2
