@@ -122,7 +122,9 @@ def case_info(prep: PreparedModel) -> CaseInfo:
     ride = case.data.get("ride")
     return CaseInfo(path=case.path, title=case.title, analysis=case.data["analysis"]["type"],
                     model=frozen_mapping(model_summary(prep)), output=frozen_mapping(case.data["output"]),
-                    ride=frozen_mapping(ride) if ride else None)
+                    ride=frozen_mapping(ride) if ride else None,
+                    crew=tuple(frozen_mapping(c) for c in case.data.get("crew", [])),
+                    shock=frozen_mapping(case.data["shock"]) if case.data.get("shock") else None)
 
 
 __all__ = ["PreparedModel", "prepare", "model_summary", "model_geometry", "case_info", "nonlinear_stiffened_dofs"]

@@ -81,6 +81,8 @@ class CaseInfo:
     model: Mapping                                  # model summary (see hullvib.prepare.model_summary)
     output: Mapping = field(default_factory=frozen_mapping)   # the case's [output] table
     ride: Mapping | None = None                     # the case's [ride] table, if any
+    crew: tuple = ()                                # the case's [[crew]] tables
+    shock: Mapping | None = None                    # the case's [shock] table, if any
 
 
 @dataclass(frozen=True)
@@ -115,6 +117,29 @@ class ModalResult:
 
 
 @dataclass(frozen=True)
+class ElementHistories:
+    """Sampled state of the nonlinear springs and dampers (compression / jounce positive).
+
+    ``kind`` of a spring is its law type (``"contact"`` for a tyre or track pad that lifts off,
+    ``"stops"`` for bump/rebound stops, ...); ``limits`` (ns, 2) the stops' free travel (jounce,
+    rebound) from the mesh position (NaN for other laws); ``y`` (ns,) the lateral coordinate of the
+    element's first node (left track y >= 0).
+    """
+
+    spring_names: tuple
+    spring_sets: tuple
+    spring_kinds: tuple
+    deflection: np.ndarray           # (nt, ns) m
+    force: np.ndarray                # (nt, ns) N
+    limits: np.ndarray               # (ns, 2) m
+    y: np.ndarray                    # (ns,) m
+    damper_names: tuple
+    damper_sets: tuple
+    velocity: np.ndarray             # (nt, nd) m/s
+    damper_force: np.ndarray         # (nt, nd) N
+
+
+@dataclass(frozen=True)
 class TransientResult:
     time: np.ndarray                 # (nt,)
     columns: Mapping[str, np.ndarray]  # history name "<probe>.<component>" -> (nt,)
@@ -124,6 +149,7 @@ class TransientResult:
     case: CaseInfo
     geometry: ModelGeometry
     timings: Mapping[str, float]
+    elements: ElementHistories | None = None   # nonlinear springs and dampers (condensed paths)
 
     @property
     def probes(self) -> list[str]:

@@ -106,7 +106,22 @@ def terrain_profiles(case: Case):
     common = _profile(case, base, "terrain") if base else FlatProfile()
     left = _profile(case, ter["left"], "terrain.left") if "left" in ter else (common if tracks in ("both", "left") else FlatProfile())
     right = _profile(case, ter["right"], "terrain.right") if "right" in ter else (common if tracks in ("both", "right") else FlatProfile())
-    return left, right
+    return wheel_path(left, ter), wheel_path(right, ter)
+
+
+def wheel_path(profile, ter: dict):
+    """The ground motion a driven support follows: the profile, bridged by the track band
+    (``track_bridging``) and enveloped by a rigid road wheel (``wheel_radius``), in that order."""
+    from .road_wheel import WheelCentrePath, bridged_profile
+    from .terrain import FlatProfile
+
+    if isinstance(profile, FlatProfile):
+        return profile
+    if ter.get("track_bridging"):
+        profile = bridged_profile(profile, float(ter["track_bridging"]))
+    if ter.get("wheel_radius"):
+        profile = WheelCentrePath(profile, float(ter["wheel_radius"]))
+    return profile
 
 
 # ------------------------------------------------------------------------ probes
@@ -168,7 +183,15 @@ def build_transient_setup(prep: PreparedModel) -> TransientSetup:
     y = model.points[nodes, 1]
     track = np.where(y >= 0, 1, -1)
     arrival = arrival_times(x, start, speed) if len(x) and speed > 0 else np.zeros(len(x))
-    return TransientSetup(tuple(resolve_probes(case, prep)), left, right, start, speed, driven, x, track, arrival)
+    probes = resolve_probes(case, prep)
+    for i, c in enumerate(case.data.get("crew", [])):
+        from .model import node_set
+
+        nodes = node_set(case, prep.mesh, c["nodes"], f"crew[{i}].nodes")
+        pts = prep.mesh.points[nodes]
+        node = int(nodes[np.argmin(np.linalg.norm(pts - pts.mean(axis=0), axis=1))])
+        probes.append(Probe(f"crew_{c['name']}", node, f"floor of crew station '{c['name']}'"))
+    return TransientSetup(tuple(probes), left, right, start, speed, driven, x, track, arrival)
 
 
 def ground_distance(t, x, start: float, speed: float) -> np.ndarray:
@@ -334,7 +357,8 @@ def run_transient(prep: PreparedModel, setup: TransientSetup | None = None, prog
             from .analyses.nonlinear_newmark import static_equilibrium
 
             u0 = static_equilibrium(K_ff, system, f_f, u_p=up0 if len(red.supported) else None,
-                                    K_fp=K_fp if len(red.supported) else None, solver=an["solver"])
+                                    K_fp=K_fp if len(red.supported) else None, solver=an["solver"],
+                                    tol=min(1e-10, float(an["newton_tol"])))
         else:
             u0 = solve_static(K_ff, f_f - K_fp @ up0, solver=an["solver"], dof_name=prep.free_dof_name)
     timings["transient_setup"] = time.perf_counter() - t0
@@ -349,6 +373,14 @@ def run_transient(prep: PreparedModel, setup: TransientSetup | None = None, prog
         omega2, phi, _ = solve_modes(K_ff, M_ff, nmodes, "arpack", an["solver"], an.get("shift"), None)
         timings["eigen"] = time.perf_counter() - t1
         res = modal_superposition(omega2, phi, opt, M=M_ff, modal_damping=zeta, **common)
+    elif method == "craig-bampton":
+        from .analyses.nonlinear_newmark import newmark_nonlinear
+
+        cb, cb_info = craig_bampton_basis(K_ff, M_ff, C_ff, K_fp, C_fp, M_fp, system, f_f if has_load else None,
+                                          u0, int(an["modes"]), bool(an["boundary_inertia"]), an["solver"])
+        timings["reduction"] = time.perf_counter() - t1
+        res = newmark_nonlinear(K_ff, M_ff, C_ff, opt, system, solver=an["solver"], max_iter=int(an["max_iterations"]),
+                                tol_force=float(an["newton_tol"]), basis=cb.T, **common)
     elif system is not None:
         from .analyses.nonlinear_newmark import newmark_nonlinear
 
@@ -384,6 +416,85 @@ def run_transient(prep: PreparedModel, setup: TransientSetup | None = None, prog
                    for p in setup.probes},
         "solver_info": {k: v for k, v in res.info.items() if isinstance(v, (int, float, str, bool))},
     }
+    if method == "craig-bampton":
+        summary["craig_bampton"] = cb_info
+    elements = element_histories(model, system, res.info.get("element_histories")) if system is not None else None
     return TransientResult(time=res.time, columns=frozen_mapping(columns), field_times=field_times, fields=fields,
                            summary=frozen_mapping(summary), case=case_info(prep), geometry=model_geometry(model),
-                           timings=frozen_mapping(timings))
+                           timings=frozen_mapping(timings), elements=elements)
+
+
+def element_histories(model, system, sampled):
+    """:class:`hullvib.results.ElementHistories` from the sampled element states of a condensed path."""
+    from .nonlinear import element_names
+    from .results import ElementHistories
+
+    if sampled is None:
+        return None
+    delta, F, vel, Fd = sampled
+    gs, gd = model.groups.get("nl_spring"), model.groups.get("nl_damper")
+    els = system.elements
+
+    def sets(g):
+        return tuple(model.element_sets[i] for i in g.set_id) if g is not None else ()
+
+    kinds, limits, ys = [], [], []
+    if gs is not None:
+        for j in range(gs.n):
+            law = gs.laws[gs.props["law"][j]]
+            kinds.append({"ContactLaw": "contact", "StopsLaw": "stops", "TableLaw": "table",
+                          "HydrogasLaw": "hydrogas", "PolynomialLaw": "polynomial"}.get(type(law).__name__, "other"))
+            limits.append((getattr(law, "jounce", np.nan), getattr(law, "rebound", np.nan)))
+            ys.append(model.points[gs.conn[j, 0], 1])
+    return ElementHistories(
+        spring_names=tuple(els.names_springs), spring_sets=sets(gs), spring_kinds=tuple(kinds),
+        deflection=np.asarray(delta, float).reshape(len(delta), -1), force=np.asarray(F, float).reshape(len(F), -1),
+        limits=np.array(limits, float).reshape(-1, 2), y=np.array(ys, float),
+        damper_names=tuple(els.names_dampers), damper_sets=sets(gd),
+        velocity=np.asarray(vel, float).reshape(len(vel), -1), damper_force=np.asarray(Fd, float).reshape(len(Fd), -1))
+
+
+def craig_bampton_basis(K_ff, M_ff, C_ff, K_fp, C_fp, M_fp, system, f_f, u0, n_modes, boundary_inertia, solver):
+    """Craig-Bampton basis of the free DOFs around the nonlinear elements, and what the summary says of it.
+
+    Interface: the free DOFs the nonlinear springs and dampers act on and those coupled to the
+    prescribed (driven) DOFs; the gravity/applied load is a residual vector, so the static
+    preload lies in the basis exactly. The system frequencies of the reduced model (springs at
+    their tangent in the start state) are reported beside the full model's.
+    """
+    from .analyses.craig_bampton import craig_bampton
+    from .analyses.modal import solve_modes
+
+    cols = set()
+    for D in (system.D_f, system.Dd_f):
+        if D is not None and D.nnz:
+            cols.update(np.flatnonzero(np.asarray(abs(D).sum(axis=0)).ravel()).tolist())
+    for A in (K_fp, C_fp, M_fp):
+        if A is not None and A.nnz:
+            cols.update(np.flatnonzero(np.asarray(abs(A).sum(axis=1)).ravel()).tolist())
+    boundary = np.array(sorted(cols), dtype=np.int64)
+    extra = None if f_f is None else np.asarray(f_f, float)[:, None]
+    basis = craig_bampton(K_ff, M_ff, boundary, n_modes, extra_loads=extra, boundary_inertia=boundary_inertia,
+                          solver=solver)
+    # system modes at the start state: springs at their tangent rate
+    from .nonlinear import tangent_stiffness
+
+    u_start = np.zeros(K_ff.shape[0]) if u0 is None else u0
+    K_sys = (K_ff + tangent_stiffness(system, u_start)).tocsr()
+    T = basis.T
+    import scipy.linalg as sla
+
+    w2_red = sla.eigh(T.T @ (K_sys @ T), T.T @ (M_ff @ T), eigvals_only=True)
+    k = min(n_modes, len(w2_red))
+    try:
+        w2_full, _, _ = solve_modes(K_sys, M_ff, k, "arpack", solver, None, None)
+        full_hz = (np.sqrt(np.maximum(np.asarray(w2_full), 0.0)) / (2 * np.pi)).tolist()
+    except Exception as exc:  # noqa: BLE001 - the comparison is informative only
+        full_hz = f"not computed: {exc}"
+    info = {"boundary_dofs": int(len(boundary)), "fixed_interface_modes": int(basis.n_modes),
+            "residual_vectors": int(basis.n_residual), "reduced_size": int(basis.r),
+            "fixed_interface_hz": np.asarray(basis.fixed_interface_hz).tolist(),
+            "cutoff_hz": float(np.max(basis.fixed_interface_hz)) / 1.5,
+            "system_hz_reduced": (np.sqrt(np.maximum(w2_red[:k], 0.0)) / (2 * np.pi)).tolist(),
+            "system_hz_full": full_hz}
+    return basis, info

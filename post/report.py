@@ -232,16 +232,55 @@ class TransientStatistics:
 
     probes: Mapping[str, Mapping[str, Mapping[str, float]]]   # probe -> component -> peak, rms, ...
     ride: Mapping | None = None
+    peaks: Mapping | None = None        # vertical accelerations raw and low-passed (post.suspension.probe_peaks)
+    wheels: Mapping | None = None       # road-wheel contact statistics
+    travel: Mapping | None = None       # suspension travel against the stops
+    crew: Mapping | None = None         # crew-station comfort
+    shock: Mapping | None = None        # shock response spectra
 
 
 def transient_statistics(result: TransientResult) -> TransientStatistics:
-    """Probe statistics and ride metrics of a transient result."""
+    """Probe statistics, ride metrics, suspension, crew-station and shock summaries of a transient result."""
+    from . import suspension as susp
+
     ride = None
     if result.case.ride:
         from .ride import ride_summary
 
         ride = ride_summary(result.time, result.columns, dict(result.case.ride))
-    return TransientStatistics(probes=probe_statistics(result.time, result.columns), ride=ride)
+    t = result.time
+    az = {p: result.columns[f"{p}.az"] for p in result.probes if f"{p}.az" in result.columns}
+    peaks = susp.probe_peaks(t, az, float(result.case.output.get("lowpass_hz", 30.0))) if len(t) > 8 else None
+    wheels = travel = None
+    e = result.elements
+    if e is not None:
+        kinds = np.array(e.spring_kinds)
+        contact = np.flatnonzero(kinds == "contact")
+        if contact.size:
+            wheels = susp.wheel_statistics(t, e.force[:, contact], [e.spring_names[i] for i in contact])
+        stops = np.flatnonzero(kinds == "stops")
+        if stops.size:
+            lim = e.limits[stops]
+            static = e.deflection[0, stops]
+            travel = susp.travel_statistics(t, e.deflection[:, stops], [e.spring_names[i] for i in stops],
+                                            jounce_limit=lim[:, 0] - static, rebound_limit=lim[:, 1] + static,
+                                            static_deflection=static)
+    crew = None
+    if result.case.crew:
+        floors = {c["name"]: result.columns[f"crew_{c['name']}.az"] for c in result.case.crew}
+        crew = {}
+        for c in result.case.crew:
+            one = susp.crew_station_metrics(t, {c["name"]: floors[c["name"]]}, m=c["mass"], k=c["stiffness"],
+                                            c=c["damping"], weighting=c["weighting"], skip=c["skip"])
+            crew[c["name"]] = one["stations"][c["name"]] | {"seat": one["seat"], "weighting": one["weighting"]}
+    shock = None
+    if result.case.shock:
+        sh = result.case.shock
+        f_mode = result.summary.get("craig_bampton", {}).get("cutoff_hz")
+        shock = susp.shock_spectra(t, {p: result.columns[f"{p}.az"] for p in sh["probes"]}, f_min=sh["f_min"],
+                                   f_max=sh.get("f_max"), Q=sh["q"], fraction=sh["fraction"], f_mode_max=f_mode)
+    return TransientStatistics(probes=probe_statistics(t, result.columns), ride=ride, peaks=peaks, wheels=wheels,
+                               travel=travel, crew=crew, shock=shock)
 
 
 def format_probe_lines(stats: TransientStatistics) -> list[str]:
@@ -295,6 +334,8 @@ def write_transient_outputs(folder: str, result: TransientResult, total_time_s: 
                       field_data={"time_s": np.array([t])})
             entries.append((float(t), f"transient_fields/{name}"))
         write_pvd(os.path.join(folder, "transient.pvd"), entries)
+    if _plots_enabled(result):
+        plots += _suspension_figures(folder, result, stats)
     if stats.ride is not None and _plots_enabled(result):
         from .ride import ride_figures
 
@@ -308,7 +349,53 @@ def write_transient_outputs(folder: str, result: TransientResult, total_time_s: 
     if stats.ride is not None:
         s["ride"] = stats.ride
     s["probe_statistics"] = stats.probes
+    for key in ("peaks", "wheels", "travel", "crew", "shock"):
+        if getattr(stats, key) is not None:
+            s[key] = getattr(stats, key)
     for probe, comps in stats.probes.items():  # also under each probe, next to its node: probes.<name>.<component>
         s["probes"][probe].update(comps)
     s["plots"] = plots
     write_json(os.path.join(folder, "summary.json"), s)
+
+
+def _suspension_figures(folder: str, result: TransientResult, stats: TransientStatistics) -> list[str]:
+    """Tyre forces, airborne timeline, travel, low-passed accelerations, SRS and crew seats (PNG)."""
+    from . import suspension as susp
+    from .plots import save_figure
+
+    t, e, out = result.time, result.elements, []
+
+    def save(fig, name):
+        save_figure(fig, os.path.join(folder, name))
+        out.append(name)
+
+    if stats.peaks:
+        az = {p: result.columns[f"{p}.az"] for p in stats.peaks["probes"]}
+        save(susp.probe_acceleration_figure(t, az, float(result.case.output.get("lowpass_hz", 30.0))),
+             "accelerations_lowpass.png")
+    if e is not None:
+        kinds = np.array(e.spring_kinds)
+        sides = np.where(e.y >= 0, "left", "right")
+        for kind, names in (("contact", ("tyre_forces.png", "airborne.png")), ("stops", ("travel.png",))):
+            cols = np.flatnonzero(kinds == kind)
+            if not cols.size:
+                continue
+            labels = [e.spring_names[i] for i in cols]
+            if kind == "contact":
+                save(susp.tyre_force_figure(t, e.force[:, cols], labels, sides=list(sides[cols])), names[0])
+                save(susp.airborne_timeline_figure(t, e.force[:, cols], labels), names[1])
+            else:
+                lim, static = e.limits[cols], e.deflection[0, cols]
+                save(susp.travel_figure(t, e.deflection[:, cols], labels, jounce_limit=lim[:, 0] - static,
+                                        rebound_limit=lim[:, 1] + static, sides=list(sides[cols]),
+                                        static_deflection=static), names[0])
+    if stats.shock:
+        save(susp.srs_figure(stats.shock), "shock_spectra.png")
+    if stats.crew:
+        seats = {}
+        for c in result.case.crew:
+            seats.update(susp.seat_accelerations(t, {c["name"]: result.columns[f"crew_{c['name']}.az"]},
+                                                 m=c["mass"], k=c["stiffness"], c=c["damping"]))
+        save(susp.crew_seat_figure(t, seats, {"stations": {n: dict(v) for n, v in stats.crew.items()}}),
+             "crew_seats.png")
+    return out
