@@ -63,18 +63,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 0
     try:
-        if args.command == "run":
-            return cmd_run(args)
-        if args.command == "info":
-            return cmd_info(args)
-        if args.command == "mesh":
-            return cmd_mesh(args)
-        if args.command == "mac":
-            return cmd_mac(args)
-        if args.command == "render":
-            return cmd_render(args)
-        if args.command == "schema":
-            return cmd_schema(args)
+        command = {"run": cmd_run, "info": cmd_info, "mesh": cmd_mesh, "mac": cmd_mac, "render": cmd_render,
+                   "schema": cmd_schema}[args.command]
+        return command(args)
     except InputError as exc:
         if not exc.file and getattr(args, "case", None):
             exc.file = args.case  # model errors (mechanism, singular K) belong to the case as a whole

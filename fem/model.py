@@ -111,6 +111,14 @@ def node_set(case: Case, mesh: Mesh, name: str, key: str) -> np.ndarray:
     return nodes
 
 
+def _single_node(case: Case, mesh: Mesh, name: str, key: str) -> int:
+    """The one node of a node set (link masters and references)."""
+    nodes = node_set(case, mesh, name, key)
+    if len(nodes) != 1:
+        raise case.error(key, f"set '{name}' must hold exactly one node, it has {len(nodes)}")
+    return int(nodes[0])
+
+
 def _line_cells(case: Case, mesh: Mesh, name: str, key: str) -> np.ndarray:
     if name not in mesh.cell_sets:
         hint = " (it is a node set; give 2-node line cells)" if name in mesh.node_sets else suggest(name, mesh.set_names())
@@ -203,44 +211,21 @@ def build_model(case: Case, mesh: Mesh) -> Model:
         if not found:
             raise case.error(f"{key}.set", f"set '{name}' has no quadrilateral or triangular cells")
 
-    # linear springs (2-node or to ground)
-    for i, s in enumerate(case.get("springs", [])):
-        key = f"springs[{i}]"
-        if "law" in s:
-            _nonlinear_entry(case, mesh, s, key, "nl_spring", groups_parts, set_index)
-            continue
-        k = np.array(s["stiffness"], float)
-        axes_kind = s["axes"]
-        if "set" in s:
-            idx = _line_cells(case, mesh, s["set"], f"{key}.set")
-            conn = mesh.cells["line"][idx]
+    # springs and dampers: linear per DOF (2-node or to ground), or a law along one DOF
+    for table, value_key, prop, kinds in (("springs", "stiffness", "k", ("spring", "ground_spring", "nl_spring")),
+                                          ("dampers", "damping", "c", ("damper", "ground_damper", "nl_damper"))):
+        for i, entry in enumerate(case.get(table, [])):
+            key = f"{table}[{i}]"
+            if "law" in entry:
+                _nonlinear_entry(case, mesh, entry, key, kinds[2], groups_parts, set_index)
+                continue
+            conn, name, idx = _entry_cells(case, mesh, entry, key)
             ne = len(conn)
-            p = {"k": np.tile(k, (ne, 1))}
-            if axes_kind == "element":
+            p = {prop: np.tile(np.array(entry[value_key], float), (ne, 1))}
+            if entry["axes"] == "element":  # 2-node springs only (the schema's rule)
                 p["axes"] = _spring_axes(case, mesh.points[conn], f"{key}.axes")
-            groups_parts.setdefault("spring", []).append((conn, p, np.full(ne, set_index(s["set"])), idx))
-        else:
-            nodes = node_set(case, mesh, s["nodes"], f"{key}.nodes")
-            ne = len(nodes)
-            groups_parts.setdefault("ground_spring", []).append(
-                (nodes[:, None], {"k": np.tile(k, (ne, 1))}, np.full(ne, set_index(s["nodes"])), None))
-
-    # dampers: linear per-DOF viscous (2-node or to ground) or a nonlinear law along one DOF
-    for i, d in enumerate(case.get("dampers", [])):
-        key = f"dampers[{i}]"
-        if "law" in d:
-            _nonlinear_entry(case, mesh, d, key, "nl_damper", groups_parts, set_index)
-            continue
-        c = np.array(d["damping"], float)
-        if "set" in d:
-            idx = _line_cells(case, mesh, d["set"], f"{key}.set")
-            conn = mesh.cells["line"][idx]
-            groups_parts.setdefault("damper", []).append(
-                (conn, {"c": np.tile(c, (len(conn), 1))}, np.full(len(conn), set_index(d["set"])), idx))
-        else:
-            nodes = node_set(case, mesh, d["nodes"], f"{key}.nodes")
-            groups_parts.setdefault("ground_damper", []).append(
-                (nodes[:, None], {"c": np.tile(c, (len(nodes), 1))}, np.full(len(nodes), set_index(d["nodes"])), None))
+            groups_parts.setdefault(kinds[0] if idx is not None else kinds[1], []).append(
+                (conn, p, np.full(ne, set_index(name)), idx))
 
     groups = {}
     for kind, parts in groups_parts.items():
@@ -299,21 +284,16 @@ def build_model(case: Case, mesh: Mesh) -> Model:
 
     for i, d in enumerate(case.get("distributing_links", [])):
         key = f"distributing_links[{i}]"
-        ref = node_set(case, mesh, d["reference"], f"{key}.reference")
-        if len(ref) != 1:
-            raise case.error(f"{key}.reference", f"set '{d['reference']}' must hold exactly one node, it has {len(ref)}")
+        ref = _single_node(case, mesh, d["reference"], f"{key}.reference")
         nodes = node_set(case, mesh, d["nodes"], f"{key}.nodes")
-        rbe3.append(DistributingLink(int(ref[0]), nodes[nodes != ref[0]], np.ones(int((nodes != ref[0]).sum()))))
+        rbe3.append(DistributingLink(ref, nodes[nodes != ref], np.ones(int((nodes != ref).sum()))))
 
     rbe2 = []
     for i, r in enumerate(case.get("rigid_links", [])):
         key = f"rigid_links[{i}]"
-        master = node_set(case, mesh, r["master"], f"{key}.master")
-        if len(master) != 1:
-            raise case.error(f"{key}.master", f"set '{r['master']}' must hold exactly one node, it has {len(master)}")
+        master = _single_node(case, mesh, r["master"], f"{key}.master")
         slaves = node_set(case, mesh, r["slaves"], f"{key}.slaves")
-        slaves = slaves[slaves != master[0]]
-        rbe2.append(RigidLink(int(master[0]), slaves))
+        rbe2.append(RigidLink(master, slaves[slaves != master]))
 
     all_points = np.concatenate(points)
     nn = len(all_points)
@@ -343,6 +323,15 @@ def build_model(case: Case, mesh: Mesh) -> Model:
                  force=force, gravity=gravity, node_labels=node_labels, mass_items=mass_items, mesh=mesh)
 
 
+def _entry_cells(case: Case, mesh: Mesh, entry: dict, key: str):
+    """(conn, set name, mesh cell index) of a [[springs]] / [[dampers]] entry: the 2-node line cells
+    of ``set`` (conn (ne, 2)), or one element to ground per node of ``nodes`` (conn (ne, 1), index None)."""
+    if "set" in entry:
+        idx = _line_cells(case, mesh, entry["set"], f"{key}.set")
+        return mesh.cells["line"][idx], entry["set"], idx
+    return node_set(case, mesh, entry["nodes"], f"{key}.nodes")[:, None], entry["nodes"], None
+
+
 def _nonlinear_entry(case: Case, mesh: Mesh, entry: dict, key: str, kind: str, groups_parts, set_index) -> None:
     """A [[springs]] or [[dampers]] entry with ``law = {...}`` acting along one global DOF.
 
@@ -353,16 +342,10 @@ def _nonlinear_entry(case: Case, mesh: Mesh, entry: dict, key: str, kind: str, g
 
     dof = DOF_NAMES.index(entry["dof"])
     law = nls.make_spring_law(entry["law"]) if kind == "nl_spring" else nls.make_damper_law(entry["law"])
-    if "set" in entry:
-        idx = _line_cells(case, mesh, entry["set"], f"{key}.set")
-        conn = mesh.cells["line"][idx]
-        name = entry["set"]
-        ground = np.zeros(len(conn), bool)
-    else:
-        nodes = node_set(case, mesh, entry["nodes"], f"{key}.nodes")
-        conn = np.column_stack([nodes, nodes])
-        name = entry["nodes"]
-        ground = np.ones(len(conn), bool)
+    conn, name, idx = _entry_cells(case, mesh, entry, key)
+    ground = np.full(len(conn), idx is None)
+    if idx is None:
+        conn = np.hstack([conn, conn])  # (a, a): the deflection is u_a
     ne = len(conn)
     groups_parts.setdefault(kind, []).append(
         (conn, {"dof": np.full(ne, dof), "law": np.zeros(ne, np.int64), "ground": ground, "laws": [law]},

@@ -27,16 +27,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from hullvib.elements.flat_shell import (
-    DRILL_PENALTY_RATIO,
-    ELEMENTS_PER_CHUNK,
-    flat_shell_lumped_mass,
-    flat_shell_resultants,
-    flat_shell_stiffness,
-    global_to_flat,
-    plane_stress_matrix,
-    rigid_link_and_rotate,
-)
+from hullvib.elements.flat_shell import (DRILL_PENALTY_RATIO, ELEMENTS_PER_CHUNK, flat_shell_lumped_mass,
+                                         flat_shell_resultants, flat_shell_stiffness, global_to_flat,
+                                         plane_stress_matrix, rigid_link_and_rotate)
 
 #: Reissner-Mindlin shear correction factor.
 SHEAR_CORRECTION = 5.0 / 6.0

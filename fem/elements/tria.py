@@ -23,16 +23,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from hullvib.elements.flat_shell import (
-    DRILL_PENALTY_RATIO,
-    ELEMENTS_PER_CHUNK,
-    flat_shell_lumped_mass,
-    flat_shell_resultants,
-    flat_shell_stiffness,
-    global_to_flat,
-    plane_stress_matrix,
-    rigid_link_and_rotate,
-)
+from hullvib.elements.flat_shell import (DRILL_PENALTY_RATIO, ELEMENTS_PER_CHUNK, flat_shell_lumped_mass,
+                                         flat_shell_resultants, flat_shell_stiffness, global_to_flat,
+                                         plane_stress_matrix, rigid_link_and_rotate)
 
 # 3-point mid-side rule (exact for quadratics), area coordinates
 _MID = np.array([[0.5, 0.5, 0.0], [0.0, 0.5, 0.5], [0.5, 0.0, 0.5]])
