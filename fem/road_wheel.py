@@ -218,7 +218,7 @@ class WheelCentrePath(Profile):
     shifted down by R so that it equals the ground on level ground.
 
     A :class:`~hullvib.terrain.Profile`: pass it wherever a ground profile is used
-    (e.g. :func:`hullvib.terrain.support_motion`).  See the module docstring for the
+    (e.g. :func:`hullvib.transient.prescribed_motion`).  See the module docstring for the
     formulas.  The last evaluation is cached, so ``height``, ``slope`` and
     ``curvature`` at the same positions search for the contact once.
     """

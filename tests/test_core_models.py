@@ -1,8 +1,8 @@
-"""Whole-model checks against closed forms (issue #2's measurements).
+"""Whole-model checks against closed forms.
 
 Every model is written as a mesh + case file in ``tmp_path`` and solved through the public
 pipeline ``hullvib.case.load_case -> hullvib.prepare.prepare -> run_modal / run_static`` (or the CLI where
-the brief asks for the CLI's numbers).
+the numbers checked are the CLI's output).
 """
 
 from __future__ import annotations

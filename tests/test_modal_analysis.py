@@ -1,4 +1,4 @@
-"""Modal analysis in full (issue 4): kinds, effective masses, Sturm check, MAC, VTK, render."""
+"""Modal analysis in full: kinds, effective masses, Sturm check, MAC, VTK, render."""
 
 from __future__ import annotations
 

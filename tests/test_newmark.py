@@ -69,8 +69,8 @@ def test_sdof_free_vibration_equals_amplification_power(xi):
 
 def test_algorithmic_damping_and_period_elongation_reference_values():
     # beta = 0.3025, gamma = 0.6: xi_bar = 0.0050, 0.0240, 0.0431 and T_bar/T - 1 = 0.0009,
-    # 0.0211, 0.0803 at Omega = 0.1, 0.5, 1 (values of the project brief, from the Newmark
-    # amplification matrix; definitions of Hughes 1987, sec. 9.1.3).
+    # 0.0211, 0.0803 at Omega = 0.1, 0.5, 1 (tabulated values from the eigenvalues of the
+    # Newmark amplification matrix; definitions of Hughes 1987, sec. 9.1.3).
     xi_b, pe = algorithmic_damping([0.1, 0.5, 1.0], 0.3025, 0.6)
     np.testing.assert_array_equal(np.round(xi_b, 4), [0.0050, 0.0240, 0.0431])
     np.testing.assert_array_equal(np.round(pe, 4), [0.0009, 0.0211, 0.0803])

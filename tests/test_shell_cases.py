@@ -25,7 +25,7 @@ def _grid(nx, ny):
     return idx, quads
 
 
-# simply supported square plate of the issue-3 benchmark: a = 10, t = 0.05, E = 200e9, nu = 0.3, rho = 8000
+# simply supported square plate (Leissa, Vibration of Plates, NASA SP-160, 1969): a = 10, t = 0.05, E = 200e9, nu = 0.3, rho = 8000
 A_PLATE, T_PLATE, E_PLATE, NU_PLATE, RHO_PLATE, N_PLATE = 10.0, 0.05, 200e9, 0.3, 8000.0, 16
 
 
@@ -67,7 +67,7 @@ def _kirchhoff_hz(count):
 
 
 def test_simply_supported_plate_frequencies_via_cli(tmp_path):
-    # Kirchhoff closed form (issue 3 benchmark), 16 x 16 MITC4 mesh
+    # Kirchhoff closed form (Leissa, Vibration of Plates, NASA SP-160, 1969), 16 x 16 MITC4 mesh
     _, quads = _grid(N_PLATE, N_PLATE)
     case = _ss_plate_case(tmp_path, "plate", [("quad", quads)], [np.arange(len(quads))], 8)
     s = _run(case, tmp_path / "out")
@@ -135,7 +135,7 @@ type = "static"
 
 
 def test_mixed_quad_triangle_plate_via_cli(tmp_path):
-    # a Gmsh-style mixed mesh: the SS plate of the issue-3 benchmark with every second quad split
+    # a Gmsh-style mixed mesh: the simply supported plate above with every second quad split
     # into two DKT triangles; the first 4 Kirchhoff frequencies within 1.5 % (DKT alone is within 1.25 %)
     _, quads = _grid(N_PLATE, N_PLATE)
     split = np.arange(len(quads)) % 2 == 1

@@ -75,7 +75,7 @@ def test_pinched_cylinder_error_decreases_with_refinement():
 
 def test_scordelis_lo_converges():
     # reference 0.3024 (MacNeal & Harder 1985); measured 1.0467, 1.0053, 0.9974, 0.9960 on
-    # 4, 8, 16, 32 quarter meshes (case path). 32x32 within 2 % (the criterion), the
+    # 4, 8, 16, 32 quarter meshes (case path). 32x32 within 2 %, the
     # fine meshes within 1 % and much closer than the 4x4 mesh.
     vals = np.array([sb.scordelis_lo(n) for n in (4, 16, 32)])
     err = np.abs(vals / sb.SCORDELIS_REF - 1)

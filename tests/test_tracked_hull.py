@@ -1,7 +1,7 @@
 """Tracked-vehicle hull model: mesh facts, mesh quality, reproducibility, modal and static runs.
 
 Reference values: the paper "Dynamic analysis of a military-tracked vehicle"
-(/work/shared/papers/hull-fe-dynamic-analysis.txt): 2506 nodes / 14,966 DOFs, about 20 t,
+(section 2 and Fig. 2): 2506 nodes / 14,966 DOFs, about 20 t,
 bounce 1.2449 Hz (Table 2), track tension 88,000 N. Mass and CG figures are those documented
 in docs/vehicle.md for this model.
 """
@@ -43,7 +43,7 @@ def _hullvib(*args):
 
 def test_default_mesh_counts_and_sets(hull):
     mesh, info = hull
-    # paper: 2506 nodes, 14,966 DOFs; the brief allows +-20 %
+    # paper: 2506 nodes, 14,966 DOFs; the default mesh size aims at that count, +-20 % accepted
     assert 0.8 * 2500 <= info["nodes"] <= 1.2 * 2500
     assert info["dofs"] == 6 * info["nodes"] == 6 * mesh.n_nodes
     for name in SHELL_SETS:
