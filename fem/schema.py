@@ -600,6 +600,11 @@ class Analysis(Table):
                                       "iterations, > 0.", None, gt=0, type_defaults={"transient": 1e-8})
     max_iterations: int | None = _field("Transient with nonlinear springs: Newton iterations allowed per step.",
                                         None, ge=1, type_defaults={"transient": 30})
+    newton_space: Literal["auto", "condensed", "full"] = _field(
+        "Transient with nonlinear springs (`method = \"direct\"`): `\"condensed\"` factorises the linear "
+        "structure once and runs Newton on the nonlinear elements' deflections only (exact); `\"full\"` runs "
+        "Newton on all DOFs (dense compiled kernel up to 200 free DOFs, else sparse, refactorising); `\"auto\"`: "
+        "full up to 200 free DOFs, condensed above.", "auto")
     boundary_inertia: bool = _field(
         "`method = \"craig-bampton\"`: add the static response of the held interior to a unit acceleration of "
         "each interface DOF to the basis (residual vectors; measured: the hull's system frequencies to 1e-5 "

@@ -385,7 +385,7 @@ def run_transient(prep: PreparedModel, setup: TransientSetup | None = None, prog
         from .analyses.nonlinear_newmark import newmark_nonlinear
 
         res = newmark_nonlinear(K_ff, M_ff, C_ff, opt, system, solver=an["solver"],
-                                max_iter=int(an["max_iterations"]),
+                                max_iter=int(an["max_iterations"]), newton_space=an["newton_space"],
                                 tol_force=float(an["newton_tol"]), **common)
     else:
         omega_max = None if opt.unconditionally_stable else highest_frequency(K_ff, M_ff)
