@@ -216,7 +216,8 @@ modes = 25
 
 def test_free_free_shell_box_rigid_modes_and_solvers_agree(tmp_path):
     # a free body has exactly 6 zero frequencies (labelled "rigid"); ARPACK and subspace iteration
-    # agree on all 25 frequencies to 1e-7 relative, repeated roots compared as subspaces
+    # agree with the dense LAPACK solution of the same K, M (the reference) and with each other
+    # (a declared cross-check), repeated roots compared as subspaces
     path = _free_box(tmp_path)
     a, b = tmp_path / "a", tmp_path / "b"
     assert _hullvib("run", path, "--out", str(a), "-q").returncode == 0
@@ -233,3 +234,16 @@ def test_free_free_shell_box_rigid_modes_and_solvers_agree(tmp_path):
     assert _hullvib("mac", str(a), str(b), "-q").returncode == 0
     pairs = np.loadtxt(b / "mac_pairs.csv", delimiter=",", skiprows=1)
     assert np.all(pairs[:, 5] > 0.999)
+    # reference: LAPACK's dense symmetric solver (scipy.linalg.eigh) on the same assembled K_ff, M_ff.
+    # M may be singular (no drilling inertia), so solve M x = mu (K + sigma M) x, lambda = 1/mu - sigma
+    # (K + sigma M is positive definite for sigma > 0); its error is ~eps * cond, far below 1e-8
+    prep = prepare(load_case(path))
+    K_ff = prep.reduction.ff(prep.K).toarray()
+    M_ff = prep.reduction.ff(prep.M).toarray()
+    sigma = 1.0e2
+    n = K_ff.shape[0]
+    mu = scipy.linalg.eigh(M_ff, K_ff + sigma * M_ff, eigvals_only=True, subset_by_index=[n - 25, n - 1])[::-1]
+    f_dense = np.sqrt(np.clip(1.0 / mu - sigma, 0.0, None)) / (2 * np.pi)
+    assert np.all(f_dense[:6] < 1e-3)
+    np.testing.assert_allclose(fa[6:], f_dense[6:], rtol=1e-8)
+    np.testing.assert_allclose(fb[6:], f_dense[6:], rtol=1e-7)   # subspace iteration converged to tol 1e-8
