@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import EXAMPLES, REPO, run_cli
+from conftest import EXAMPLES, REPO, reference_newmark, run_cli
 from hullvib.case import SCHEMA
 
 EXAMPLE_NAMES = ["cantilever_modal", "frame_static", "spring_mass", "bicycle_bump"]
@@ -155,7 +155,29 @@ def test_bicycle_transient_outputs(examples):
     uz = data[:, header.index("front.uz")]
     # the front support reaches the bump (start 1 m at 20 km/h: t = 0.18 s); before that the body is at rest
     assert np.abs(uz[data[:, 0] < 0.17]).max() < 1e-12
-    assert 0.01 < np.abs(uz).max() < 0.2
+    # reference: the body as a rigid bar on its two springs (heave z, pitch phi; front z + a phi) from
+    # the case and mesh data, integrated by the independent Newmark recursion of conftest with the
+    # case's beta, gamma and dt (so the algorithmic damping is the same). The road reaches the front
+    # spring at 0.18 s and the rear one at 0.90 s; until then only the front bump acts. The tube is
+    # flexible (first bending mode 27 Hz; bounce 1.5 % below the rigid bar's 2.92 Hz), which moves the
+    # peak by a few per cent: tolerance 5 %.
+    k, a, height, length, speed, start, dt = 2e5, 2.0, 0.05, 0.5, 20 / 3.6, 1.0, 0.002
+    m_tube = 7850.0 * np.pi * (0.2**2 - 0.18**2) / 4 * 4.0
+    mass = 1000.0 + m_tube
+    inertia = 1000.0 / 9 * 15.0 + m_tube * 4.0**2 / 12   # 9 equal masses 0.5 m apart + uniform tube
+    K = np.diag([2 * k, 2 * k * a * a])
+    M = np.diag([mass, inertia])
+
+    def ground(s):
+        return 0.5 * height * (1 - np.cos(2 * np.pi * s / length)) if 0.0 < s < length else 0.0
+
+    def load(i):
+        front, rear = ground(speed * i * dt - start), ground(speed * i * dt - start - 2 * a)
+        return np.array([k * (front + rear), k * a * (front - rear)])
+
+    u_ref, _, _ = reference_newmark(K, np.zeros((2, 2)), M, dt, 450, load, beta=0.3025, gamma=0.6)
+    before_rear = data[:, 0] <= 0.9 + 1e-9      # rows 0 .. 450, as u_ref
+    assert np.abs(uz[before_rear]).max() == pytest.approx(np.abs(u_ref[:, 0] + a * u_ref[:, 1]).max(), rel=0.05)
     s = _summary(folder)
     assert s["first_arrival_s"] == pytest.approx(1.0 / (20 / 3.6), rel=1e-9)
     assert s["total_mass_kg"] == pytest.approx(1000.0 + 7850.0 * np.pi * (0.2**2 - 0.18**2) / 4 * 4.0, rel=1e-12)

@@ -203,9 +203,16 @@ def test_static_cli(tmp_path):
     # track tension 88,000 N on each of the two sprocket hubs, rearward: reacted along +x
     assert reaction[0] == pytest.approx(2 * 88000.0, rel=1e-9)
     assert abs(reaction[1]) < 1e-6 * weight
-    assert 1e6 < s["max_von_mises_Pa"] < 1e9
-    # static sag of a 1.245 Hz suspension is g / omega^2 = 0.16 m; the nose sags the most
-    assert 0.1 < s["peak_displacement_m"] < 0.3
+    # no bound on max_von_mises_Pa: the peak stress sits at a load introduction point (a hub, a
+    # lumped-mass link) and has no independent reference; it is not asserted
+    # static sag: a mass on springs settles by g / omega^2 (SDOF statics), omega the hull's bounce
+    # frequency 1.2475 Hz (modal run of this model): 0.160 m of heave. The largest displacement (the
+    # nose) adds the pitch under the track-tension moment and the hull's own bending; the hull is
+    # much stiffer than its suspension (its flexibility lowers the bounce frequency by 1.6 % against
+    # the rigid-hull estimate, docs/vehicle.md), so both are small against the heave: from the
+    # heave to 10 % above it
+    heave = 9.81 / (2 * np.pi * 1.2475) ** 2
+    assert heave <= s["peak_displacement_m"] <= 1.10 * heave
 
 
 @pytest.mark.slow
