@@ -19,6 +19,7 @@ import numpy as np
 from .case import DOF_NAMES, Case
 from .errors import InputError
 from .mesh import Mesh
+from .results import dof_label, node_label
 from .schema import suggest
 
 
@@ -93,12 +94,10 @@ class Model:
 
     def node_name(self, node: int) -> str:
         """Human label of a node: mesh node id (1-based as in the mesh file) or a reference node."""
-        if node >= self.n_mesh_nodes:
-            return self.node_labels.get(node, f"reference node {node + 1}")
-        return f"node {node + 1}"
+        return node_label(node, self.n_mesh_nodes, self.node_labels)
 
     def dof_name(self, dof: int) -> str:
-        return f"{self.node_name(dof // 6)} {DOF_NAMES[dof % 6]}"
+        return dof_label(dof, self.n_mesh_nodes, self.node_labels)
 
 
 def node_set(case: Case, mesh: Mesh, name: str, key: str) -> np.ndarray:

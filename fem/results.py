@@ -26,6 +26,18 @@ def frozen_mapping(d: Mapping | None = None) -> Mapping:
     return MappingProxyType(dict(d or {}))
 
 
+def node_label(node: int, n_mesh_nodes: int, labels: Mapping) -> str:
+    """A node as users know it: the mesh node id (1-based, as in the mesh file) or a reference node's label."""
+    if node >= n_mesh_nodes:
+        return labels.get(node, f"reference node {node + 1}")
+    return f"node {node + 1}"
+
+
+def dof_label(dof: int, n_mesh_nodes: int, labels: Mapping) -> str:
+    """``"node 12 uz"``: the node label and the DOF name (6 DOFs a node)."""
+    return f"{node_label(dof // 6, n_mesh_nodes, labels)} {DOF_NAMES[dof % 6]}"
+
+
 @dataclass(frozen=True)
 class CellGroup:
     """Connectivity of one element kind and the element set of each element."""
@@ -55,12 +67,10 @@ class ModelGeometry:
 
     def node_name(self, node: int) -> str:
         """Mesh node id (1-based, as in the mesh file) or the reference node's label."""
-        if node >= self.n_mesh_nodes:
-            return self.node_labels.get(node, f"reference node {node + 1}")
-        return f"node {node + 1}"
+        return node_label(node, self.n_mesh_nodes, self.node_labels)
 
     def dof_name(self, dof: int) -> str:
-        return f"{self.node_name(dof // 6)} {DOF_NAMES[dof % 6]}"
+        return dof_label(dof, self.n_mesh_nodes, self.node_labels)
 
     def blocks(self) -> list[tuple[str, str, np.ndarray]]:
         """(element set name, kind, connectivity) per (kind, set) pair, in kind then set order."""

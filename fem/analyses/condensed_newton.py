@@ -44,7 +44,7 @@ import numpy as np
 import scipy.sparse as sp
 from numba import njit
 
-from hullvib.elements.nonlinear_spring import damper_eval, spring_eval
+from hullvib.elements.nonlinear_spring import damper_eval, law_buffers, spring_eval
 from hullvib.errors import ModelError
 
 from .dense_lu import lu_factor, lu_solve, norm2
@@ -72,12 +72,7 @@ def condensed_newton(y_lin, S, dp, w0, c1, ns, skind, soff, spar, dkind, doff, d
     """
     m = y_lin.shape[0]
     nd = m - ns
-    delta = np.empty(ns)
-    Fs = np.empty(ns)
-    ks = np.empty(ns)
-    vel = np.empty(nd)
-    Fd = np.empty(nd)
-    cd = np.empty(nd)
+    delta, Fs, ks, vel, Fd, cd = law_buffers(ns, nd)
     R = np.empty(m)
     J = np.empty((m, m))
     LU = np.empty((m, m))

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from hullvib.elements.nonlinear_spring import SpringOutOfRange, damper_eval, spring_eval
+from hullvib.elements.nonlinear_spring import SpringOutOfRange, damper_eval, law_buffers, spring_eval
 from hullvib.errors import ModelError
 
 from .dense_lu import add_weighted_gram, lu_factor, lu_solve, norm2
@@ -96,12 +96,7 @@ def dense_newton_steps(K, M, C, Df, Dd, ext, dp, dvp, u, v, a, coef, skind, soff
     r = np.zeros(nf)
     fint = np.zeros(nf)
     fin = np.zeros(nf)
-    delta = np.zeros(ns)
-    Fs = np.zeros(ns)
-    ks = np.zeros(ns)
-    vel = np.zeros(nd)
-    Fd = np.zeros(nd)
-    cd = np.zeros(nd)
+    delta, Fs, ks, vel, Fd, cd = law_buffers(ns, nd)
     T = np.zeros((nf, nf))
     base = K + c0 * M + c1 * C
     hk = np.zeros(max_iter + 1)

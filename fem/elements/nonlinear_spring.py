@@ -81,6 +81,7 @@ __all__ = [
     "DAMPER_QUADRATIC",
     "spring_eval",
     "damper_eval",
+    "law_buffers",
 ]
 
 LAW_TABLE, LAW_POLYNOMIAL, LAW_HYDROGAS, LAW_CONTACT, LAW_STOPS = 0, 1, 2, 3, 4
@@ -181,6 +182,13 @@ def spring_eval(kinds, offs, params, delta, F, k):
             F[i] = f
             k[i] = ne * A * f / gas
     return -1
+
+
+@njit(cache=True)
+def law_buffers(ns, nd):
+    """Work arrays of the compiled Newton kernels: spring deflections, forces and rates (ns,),
+    damper velocities, forces and rates (nd,)."""
+    return np.zeros(ns), np.zeros(ns), np.zeros(ns), np.zeros(nd), np.zeros(nd), np.zeros(nd)
 
 
 @njit(cache=True)
