@@ -259,6 +259,17 @@ def wheel_statistics(time, contact_force, names, *, threshold: float = 0.0) -> d
     }
 
 
+def _travel_inputs(time, deflection, names, jounce_limit, rebound_limit):
+    """Checked time, names, (nt, n) deflections and per-station jounce / rebound limits."""
+    t, _ = _time_step(time)
+    names = [str(nm) for nm in names]
+    d = _columns(deflection, names, t.size, "deflection")
+    n = len(names)
+    jl = np.broadcast_to(np.asarray(jounce_limit, dtype=float), (n,))
+    rl = np.broadcast_to(np.asarray(rebound_limit, dtype=float), (n,))
+    return t, names, d, jl, rl
+
+
 def travel_statistics(time, deflection, names, *, jounce_limit, rebound_limit, static_deflection=None) -> dict:
     """Suspension travel of each station against its jounce (bump) and rebound stops.
 
@@ -293,12 +304,8 @@ def travel_statistics(time, deflection, names, *, jounce_limit, rebound_limit, s
         ``min_jounce_margin``, ``min_rebound_margin`` and ``total_bump_stop_hits`` over
         all stations.
     """
-    t, _ = _time_step(time)
-    names = [str(nm) for nm in names]
-    d = _columns(deflection, names, t.size, "deflection")
+    t, names, d, jl, rl = _travel_inputs(time, deflection, names, jounce_limit, rebound_limit)
     n = len(names)
-    jl = np.broadcast_to(np.asarray(jounce_limit, dtype=float), (n,))
-    rl = np.broadcast_to(np.asarray(rebound_limit, dtype=float), (n,))
     if np.any(np.isnan(jl)) or np.any(jl <= 0.0) or np.any(np.isnan(rl)) or np.any(rl <= 0.0):
         raise ValueError("jounce_limit and rebound_limit must be > 0 (travel from static, m)")
     static = d[0] if static_deflection is None else np.broadcast_to(np.asarray(static_deflection, float), (n,))
@@ -521,13 +528,20 @@ def tyre_force_figure(time, contact_force, names, *, sides=None, title: str = "r
     names = [str(nm) for nm in names]
     f = _columns(contact_force, names, t.size, "contact_force")
     panels = _panels(names, sides)
+    return _panel_figure(t, 1e-3 * f, names, panels, "force (kN)", lambda label: f"{title}: {label}")
+
+
+def _panel_figure(t, values, names, panels, ylabel, panel_title, levels=None):
+    """One axes per panel, one line per column; ``levels(ax, cols)`` draws limit lines."""
     fig = _figure((9, 3.2 * len(panels) + 0.6))
     axes = np.atleast_1d(fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0])
     for ax, (label, cols) in zip(axes, panels):
         for colour, j in zip(_colours(len(cols)), cols):
-            ax.plot(t, 1e-3 * f[:, j], lw=0.8, color=colour, label=names[j])
-        ax.set_ylabel("force (kN)")
-        ax.set_title(f"{title}: {label}", fontsize=9)
+            ax.plot(t, values[:, j], lw=0.8, color=colour, label=names[j])
+        if levels is not None:
+            levels(ax, cols)
+        ax.set_ylabel(ylabel)
+        ax.set_title(panel_title(label), fontsize=9)
         ax.grid(alpha=0.3)
         if len(cols):
             ax.legend(loc="upper right", fontsize=6, ncol=2)
@@ -566,34 +580,21 @@ def travel_figure(time, deflection, names, *, jounce_limit, rebound_limit, sides
                   title: str = "suspension travel from static"):
     """Travel from static (mm, jounce positive) of each station with the jounce and
     rebound stop levels as dashed lines; a left and a right panel when ``sides`` is given."""
-    t, _ = _time_step(time)
-    names = [str(nm) for nm in names]
-    d = _columns(deflection, names, t.size, "deflection")
+    t, names, d, jl, rl = _travel_inputs(time, deflection, names, jounce_limit, rebound_limit)
     n = len(names)
-    jl = np.broadcast_to(np.asarray(jounce_limit, dtype=float), (n,))
-    rl = np.broadcast_to(np.asarray(rebound_limit, dtype=float), (n,))
     static = d[0] if static_deflection is None else np.broadcast_to(np.asarray(static_deflection, float), (n,))
     travel = d - static
     panels = _panels(names, sides)
-    fig = _figure((9, 3.2 * len(panels) + 0.6))
-    axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
-    for ax, (label, cols) in zip(axes, panels):
-        for colour, j in zip(_colours(len(cols)), cols):
-            ax.plot(t, 1e3 * travel[:, j], lw=0.8, color=colour, label=names[j])
+    def stops(ax, cols):
         for level in np.unique(jl[cols]):
             if np.isfinite(level):
                 ax.axhline(1e3 * level, color="k", ls="--", lw=0.8)
         for level in np.unique(rl[cols]):
             if np.isfinite(level):
                 ax.axhline(-1e3 * level, color="k", ls=":", lw=0.8)
-        ax.set_ylabel("travel (mm)")
-        ax.set_title(f"{title}: {label} (-- bump stop, : rebound stop)", fontsize=9)
-        ax.grid(alpha=0.3)
-        if len(cols):
-            ax.legend(loc="upper right", fontsize=6, ncol=2)
-    axes[-1].set_xlabel("time (s)")
-    fig.tight_layout()
-    return fig
+
+    return _panel_figure(t, 1e3 * travel, names, panels, "travel (mm)",
+                         lambda label: f"{title}: {label} (-- bump stop, : rebound stop)", stops)
 
 
 def probe_acceleration_figure(time, accel_dict: dict, cutoff_hz: float = 30.0, *, order: int = 4,
