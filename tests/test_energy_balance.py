@@ -4,7 +4,7 @@ Model (vertical plane): body (heave z, pitch theta) on two stations; at each sta
 wheel on a linear suspension spring and damper (in K, C), a blow-off damper and bump/rebound
 stops (nonlinear; the rebound stop is not reached on this course), and a compression-only tyre
 contact to a massless ground point that follows
-a course of six haversine bumps; the front wheel also has a linear lateral-compliance spring to the ground
+a course of six haversine bumps; the front wheel also has a linear spring to its ground point
 (K_fp coupling) and the rear one a linear tyre damper (C_fp coupling). Gravity, started from the
 static equilibrium. Free DOFs f = (z, theta, z_w1, z_w2), prescribed p = (z_g1, z_g2).
 
@@ -48,7 +48,7 @@ MB, JB, MW = 1800.0, 2400.0, 70.0           # body mass (kg), pitch inertia (kg 
 XS = np.array([1.2, -1.3])                  # station positions from the CG (m)
 KS, CS = 1.2e5, 1.5e3                       # linear suspension spring (N/m) and damper (N s/m)
 KT = 6e5                                    # tyre contact rate (N/m)
-K_LAT, C_TYRE = 2e4, 4e2                    # front linear ground spring (N/m), rear tyre damper (N s/m)
+K_LAT, C_TYRE = 2e4, 4e2                    # front linear tyre spring (N/m), rear tyre damper (N s/m)
 STOPS = StopsLaw(k=2e6, jounce=0.12, rebound=0.0)   # on the suspension deflection z_w - z_station
 BLOW_OFF = DamperLaw("blow_off", [2.0e3, 4.0e3, 0.2, 0.5e3, 1.5e3])
 CONTACT = ContactLaw(k=KT)

@@ -1,8 +1,8 @@
 """The finite-element hull path in the rigid-hull limit reproduces the 18-DOF ride model.
 
 Model: the tracked hull's shell mesh (:func:`hullvib.vehicles.tracked_hull.build_tracked_hull`,
-plates only) made massless (rho = 1e-9 kg/m^3: 1e-10 kg of plates) and rigid: every hull node is a slave of ONE rigid link to
-a CG node, which carries the sprung mass and inertia of the 18-DOF model at its CG. The 14
+plates only) made massless (rho = 1e-9 kg/m^3: 1e-9 kg of plates) and rigid: every hull node
+is a slave of ONE rigid link to a CG node, which carries the sprung mass and inertia of the 18-DOF model at its CG. The 14
 suspension stations and the seat attachment (the 18-DOF model's x, y) are slaves of the same
 link; road wheels, tyres, ground points, the seat and every law, damper, support and load are
 those of ``cases/ride18/model.toml`` (the CG keeps its ux, uy, rz supports, so the free DOFs are
@@ -73,7 +73,7 @@ def rigid_hull_case(folder, **analysis):
     assert 'file = "rigid_hull.msh"' in model
     model += """
 # the hull plates: (nearly) massless and, all their nodes being slaves of the CG's rigid link, rigid.
-# rho = 1e-9 kg/m^3 (the plates weigh ~1e-10 kg): the shell kernels refuse rho = 0
+# rho = 1e-9 kg/m^3 (the plates weigh ~1e-9 kg): the shell kernels refuse rho = 0
 [materials.massless_steel]
 E = 210e9
 nu = 0.3
