@@ -3,10 +3,10 @@
 Model: the tracked hull's shell mesh (:func:`hullvib.vehicles.tracked_hull.build_tracked_hull`,
 plates only) made massless (rho = 1e-9 kg/m^3: 1e-9 kg of plates) and rigid: every hull node
 is a slave of ONE rigid link to a CG node, which carries the sprung mass and inertia of the
-18-DOF model at its CG. The 14 suspension stations and the seat attachment (the 18-DOF model's x, y) are slaves of the same
-link; road wheels, tyres, ground points, the seat and every law, damper, support and load are
-those of ``cases/ride18/model.toml`` (the CG keeps its ux, uy, rz supports, so the free DOFs are
-the same 18). Run over the ``apg_20kmh`` course with the same integrator settings (trapezoidal
+18-DOF model at its CG. The 14 suspension stations and the seat attachment (the 18-DOF
+model's x, y) are slaves of the same link; road wheels, tyres, ground points, the seat and every
+law, damper, support and load are those of ``cases/ride18/model.toml`` (the CG keeps its ux, uy,
+rz supports, so the free DOFs are the same 18). Run over the ``apg_20kmh`` course with the same integrator settings (trapezoidal
 rule, dt = 1 ms), shortened to 5 s (the first station reaches the course at 2 s), with Newton on
 the condensed element deflections (the 18-DOF run takes the dense full-Newton kernel) and
 through the Craig-Bampton path (one interior DOF, the seat: one fixed-interface mode spans it).
