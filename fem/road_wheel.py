@@ -54,10 +54,12 @@ length.  Apply it before (or instead of) the wheel envelope.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from hullvib.terrain import FlatProfile, ObstacleSequence, Profile, TableProfile, TerrainError
 
-__all__ = ["WheelCentrePath", "BridgedProfile", "bridged_profile", "profile_corners", "wheel_contact"]
+__all__ = ["WheelCentrePath", "PathTable", "BridgedProfile", "bridged_profile", "profile_corners", "wheel_contact",
+           "nonflat_intervals", "quintic_hermite_coefficients", "quintic_hermite_eval"]
 
 _CHUNK = 2_000_000  # candidate evaluations per block (memory bound)
 
@@ -76,24 +78,118 @@ def profile_corners(profile: Profile) -> np.ndarray:
     return np.unique(np.asarray(pts, dtype=float))
 
 
-def _refine(profile, s, lo, hi, u0, R, iters=60):
-    """Safeguarded Newton for dF/du = h'(s+u) - u/w = 0 inside [lo, hi] (arrays).
-    Returns the offset, F there and the residual dF/du."""
-    u = u0.copy()
+def nonflat_intervals(profile: Profile) -> np.ndarray:
+    """(n, 2) sorted, disjoint intervals outside which the profile is flat (constant
+    height, zero slope and curvature): the obstacle footprints of a sequence, widened by
+    half the contact length for a bridged profile, widened by the radius for a wheel
+    path, else the profile's extent."""
+    if isinstance(profile, FlatProfile):
+        return np.zeros((0, 2))
+    if isinstance(profile, ObstacleSequence):
+        iv = np.array([ob.extent for ob in profile.obstacles], dtype=float).reshape(-1, 2)
+    elif isinstance(profile, BridgedProfile):
+        iv = nonflat_intervals(profile.profile) + np.array([-0.5, 0.5]) * profile.length
+    elif isinstance(profile, WheelCentrePath):
+        iv = nonflat_intervals(profile.profile) + np.array([-1.0, 1.0]) * profile.radius
+    else:
+        iv = np.array([profile.extent], dtype=float)
+    return _merge_intervals(iv)
+
+
+def _merge_intervals(iv: np.ndarray) -> np.ndarray:
+    """Union of closed intervals (n, 2) as sorted disjoint intervals."""
+    if iv.size == 0:
+        return np.zeros((0, 2))
+    iv = iv[np.argsort(iv[:, 0], kind="stable")]
+    reach = np.maximum.accumulate(iv[:, 1])
+    new = np.concatenate(([True], iv[1:, 0] > reach[:-1]))
+    first = np.flatnonzero(new)
+    last = np.concatenate((first[1:] - 1, [iv.shape[0] - 1]))
+    return np.column_stack((iv[first, 0], reach[last]))
+
+
+def _in_intervals(x: np.ndarray, iv: np.ndarray) -> np.ndarray:
+    """Index of the interval of ``iv`` (sorted, disjoint, closed) holding each x, or -1."""
+    if iv.shape[0] == 0:
+        return np.full(x.shape, -1, dtype=np.intp)
+    k = np.searchsorted(iv[:, 0], x, side="right") - 1
+    ok = (k >= 0) & (x <= iv[np.maximum(k, 0), 1])
+    return np.where(ok, k, -1)
+
+
+def quintic_hermite_coefficients(h, f0, d0, c0, f1, d1, c1):
+    """Coefficients a0..a5 of p(t) = sum a_j t^j, t = (x - x0) / h on [x0, x0 + h], matching
+    value, slope and curvature at both ends (two-point Hermite interpolation,
+    e.g. Burden & Faires, Numerical Analysis, sec. 3.4). Arrays broadcast; returns (6, ...)."""
+    a0, a1, a2 = f0, h * d0, 0.5 * h * h * c0
+    A = f1 - (a0 + a1 + a2)
+    B = h * d1 - (a1 + 2.0 * a2)
+    C = h * h * c1 - 2.0 * a2
+    a3 = 10.0 * A - 4.0 * B + 0.5 * C
+    a4 = -15.0 * A + 7.0 * B - C
+    a5 = 6.0 * A - 3.0 * B + 0.5 * C
+    return np.stack(np.broadcast_arrays(a0, a1, a2, a3, a4, a5))
+
+
+def quintic_hermite_eval(coef, h, t):
+    """p, dp/dx, d2p/dx2 of :func:`quintic_hermite_coefficients` at local t (Horner)."""
+    a0, a1, a2, a3, a4, a5 = coef
+    p = a0 + t * (a1 + t * (a2 + t * (a3 + t * (a4 + t * a5))))
+    dp = a1 + t * (2.0 * a2 + t * (3.0 * a3 + t * (4.0 * a4 + t * 5.0 * a5)))
+    d2p = 2.0 * a2 + t * (6.0 * a3 + t * (12.0 * a4 + t * 20.0 * a5))
+    return p, dp / h, d2p / (h * h)
+
+
+@njit(cache=True)
+def _piecewise_quintic(nodes, coef, x, lo, hi):
+    """Value of the piecewise quintic ``coef[:, k]`` (local t on [nodes[k], nodes[k+1]]) at
+    each x clipped to [lo, hi] (binary search per point)."""
+    out = np.empty(x.size)
+    n = nodes.size
+    for i in range(x.size):
+        xi = min(max(x[i], lo), hi)
+        a, b = 0, n - 1
+        while b - a > 1:
+            m = (a + b) >> 1
+            if nodes[m] <= xi:
+                a = m
+            else:
+                b = m
+        t = (xi - nodes[a]) / (nodes[a + 1] - nodes[a])
+        out[i] = coef[0, a] + t * (coef[1, a] + t * (coef[2, a] + t * (coef[3, a] + t * (coef[4, a] + t * coef[5, a]))))
+    return out
+
+
+def _refine(profile, s, lo, hi, u0, R, iters=60, corners=None):
+    """Safeguarded Newton for dF/du = h'(s+u) - u/w = 0 inside [lo, hi] (arrays), iterating
+    only on the positions whose step still exceeds 1e-12 R (F is stationary there, so its
+    value is then exact to round-off).  A bracket narrower than 1e-9 R around a
+    slope-break point (``corners``) stops: it is closing on that kink, which the caller
+    evaluates as a corner candidate.  Returns the offset, F there and the residual dF/du."""
+    u, lo, hi = u0.copy(), np.array(lo, dtype=float), np.array(hi, dtype=float)
+    act = np.arange(u.size)
+    corners = np.zeros(0) if corners is None else corners
     for _ in range(iters):
-        w = np.sqrt(np.maximum(R * R - u * u, 1e-300))
-        g = profile.slope(s + u) - u / w
-        gp = profile.curvature(s + u) - R * R / w**3
+        ua, sa = u[act], s[act]
+        w = np.sqrt(np.maximum(R * R - ua * ua, 1e-300))
+        g = profile.slope(sa + ua) - ua / w
+        gp = profile.curvature(sa + ua) - R * R / w**3
         # a maximum has g > 0 on its left, g < 0 on its right: shrink the bracket
-        lo = np.where(g > 0.0, u, lo)
-        hi = np.where(g < 0.0, u, hi)
+        la = np.where(g > 0.0, ua, lo[act])
+        ha = np.where(g < 0.0, ua, hi[act])
+        lo[act], hi[act] = la, ha
         with np.errstate(divide="ignore", invalid="ignore"):
-            newton = u - g / gp
-        ok = np.isfinite(newton) & (newton > lo) & (newton < hi) & (gp < 0.0)
-        u_new = np.where(ok, newton, 0.5 * (lo + hi))
-        done = np.all(np.abs(u_new - u) <= 1e-15 * R)
-        u = u_new
-        if done:
+            newton = ua - g / gp
+        ok = np.isfinite(newton) & (newton > la) & (newton < ha) & (gp < 0.0)
+        u_new = np.where(ok, newton, 0.5 * (la + ha))
+        moving = np.abs(u_new - ua) > 1e-12 * R
+        if corners.size:
+            k = np.searchsorted(corners, sa + la, side="left")
+            on_kink = (k < corners.size) & (corners[np.minimum(k, corners.size - 1)] <= sa + ha)
+            moving &= ~(on_kink & (ha - la < 1e-9 * R))
+        u[act] = u_new
+        act = act[moving]
+        if act.size == 0:
             break
     w = np.sqrt(np.maximum(R * R - u * u, 0.0))
     return u, profile.height(s + u) + w, profile.slope(s + u) - u / np.maximum(w, 1e-300)
@@ -128,16 +224,14 @@ def wheel_contact(profile: Profile, s, radius: float, samples: int = 401, corner
     s_in = np.asarray(s, dtype=float)
     flat = s_in.ravel()
     corners = profile_corners(profile) if corners is None else np.unique(np.asarray(corners, dtype=float))
-    e0, e1 = profile.extent
     xi = flat.copy()
     z = profile.height(flat)
     slope = np.zeros_like(flat)
     curv = np.zeros_like(flat)
     at_corner = np.zeros(flat.shape, dtype=bool)
-    # the window misses the non-flat part (and every corner): the wheel rests at xi = s
-    lo_c = min(e0, corners.min()) if corners.size else e0
-    hi_c = max(e1, corners.max()) if corners.size else e1
-    busy = np.flatnonzero((flat + R >= lo_c) & (flat - R <= hi_c))
+    # the window [s - R, s + R] lies on a flat stretch: the wheel rests at xi = s
+    reach = _merge_intervals(nonflat_intervals(profile) + np.array([-R, R]))
+    busy = np.flatnonzero(_in_intervals(flat, reach) >= 0)
     phi = np.linspace(-0.5 * np.pi, 0.5 * np.pi, int(samples))
     grid = R * np.sin(phi)
     block = max(1, _CHUNK // grid.size)
@@ -160,8 +254,12 @@ def wheel_contact(profile: Profile, s, radius: float, samples: int = 401, corner
             valid = np.isfinite(peaks[np.arange(sb.size), jj])
             lo = grid[np.maximum(jj - 1, 0)]
             hi = grid[np.minimum(jj + 1, grid.size - 1)]
-            u, val, _ = _refine(profile, sb, lo, hi, grid[jj], R)
-            val = np.where(valid, val, -np.inf)
+            # refine the sampled maxima only (the other picks are not peaks)
+            u = grid[jj].copy()
+            val = np.full(sb.size, -np.inf)
+            vi = np.flatnonzero(valid)
+            if vi.size:
+                u[vi], val[vi], _ = _refine(profile, sb[vi], lo[vi], hi[vi], grid[jj][vi], R, corners=corners)
             # fall back to the sample itself if the refinement did not improve it
             sampled = peaks[np.arange(sb.size), jj]
             use_sample = valid & (sampled > val + 1e-13 * R)
@@ -219,21 +317,35 @@ class WheelCentrePath(Profile):
 
     A :class:`~hullvib.terrain.Profile`: pass it wherever a ground profile is used
     (e.g. :func:`hullvib.transient.prescribed_motion`).  See the module docstring for the
-    formulas.  The last evaluation is cached, so ``height``, ``slope`` and
-    ``curvature`` at the same positions search for the contact once.
+    formulas.  Where the wheel's reach ``[s - R, s + R]`` lies on a flat stretch of the
+    profile (:func:`nonflat_intervals`) the path is that flat ground, without a search.
+
+    ``tolerance=None``: ``height``, ``slope`` and ``curvature`` are the exact contact
+    search (:func:`wheel_contact`; the last evaluation is cached, so the three at the same
+    positions search once).  ``tolerance`` (m) given: they come from a :class:`PathTable`
+    built once over the queried range, within ``tolerance`` in height, ``100 tolerance`` /m
+    in slope and ``1e4 tolerance`` /m^2 in curvature of the exact search.
+    :meth:`contact` and :meth:`contact_point` always search.
     """
 
-    def __init__(self, profile: Profile, radius: float, samples: int = 401, corners=None):
+    def __init__(self, profile: Profile, radius: float, samples: int = 401, corners=None,
+                 tolerance: float | None = None):
         if not isinstance(profile, Profile):
             raise TerrainError(f"profile must be a Profile, got {type(profile).__name__}")
         self.profile = profile
         self.radius = float(radius)
         if not (np.isfinite(self.radius) and self.radius > 0.0):
             raise TerrainError(f"wheel radius must be > 0 m, got {radius}", key="radius")
+        if tolerance is not None and not (np.isfinite(tolerance) and tolerance > 0.0):
+            raise TerrainError(f"path tolerance must be > 0 m, got {tolerance}", key="tolerance")
         self.samples = int(samples)
+        self.tolerance = None if tolerance is None else float(tolerance)
         self.corners = profile_corners(profile) if corners is None else np.unique(np.asarray(corners, float))
         self._cache_key = None
         self._cache = None
+        self.table = None
+        self._table_key = None
+        self._table_values = None
 
     def contact(self, s) -> dict:
         """:func:`wheel_contact` at ``s`` (cached for the last ``s``)."""
@@ -244,14 +356,30 @@ class WheelCentrePath(Profile):
             self._cache_key = key
         return self._cache
 
+    def _tabulated(self, s, which):
+        s = np.asarray(s, dtype=float)
+        if s.size == 0:
+            return np.zeros(s.shape)
+        lo, hi = float(s.min()), float(s.max())
+        if self.table is None or lo < self.table.lo or hi > self.table.hi:
+            if self.table is not None:
+                lo, hi = min(lo, self.table.lo), max(hi, self.table.hi)
+            self.table = PathTable(self, lo, hi, self.tolerance)
+            self._table_key = None
+        key = (s.shape, s.tobytes())
+        if key != self._table_key:
+            self._table_values = self.table.evaluate(s)
+            self._table_key = key
+        return self._table_values[which]
+
     def height(self, s):
-        return self.contact(s)["z"]
+        return self.contact(s)["z"] if self.tolerance is None else self._tabulated(s, 0)
 
     def slope(self, s):
-        return self.contact(s)["slope"]
+        return self.contact(s)["slope"] if self.tolerance is None else self._tabulated(s, 1)
 
     def curvature(self, s):
-        return self.contact(s)["curvature"]
+        return self.contact(s)["curvature"] if self.tolerance is None else self._tabulated(s, 2)
 
     def contact_point(self, s):
         """Ground position xi*(s) touched by the wheel (m)."""
@@ -265,12 +393,138 @@ class WheelCentrePath(Profile):
         return (lo - self.radius, hi + self.radius)
 
 
+class PathTable:
+    """A wheel-centre path tabulated once for fast evaluation on long courses.
+
+    Nodes cover the reach of the non-flat stretches ``[a - R, b + R]`` inside ``[lo, hi]``
+    (elsewhere the path is the flat ground), first ``initial_step`` apart.  At every node
+    the exact search (:func:`wheel_contact`) gives z, z', z''; between two nodes the path
+    is their quintic Hermite interpolant.  A cell is accepted when, at its midpoint, the
+    interpolant is within ``tol/4`` of the exact height and ``1e4 tol/4`` of the exact
+    curvature, ``w/2`` times the curvature error is within ``100 tol/4`` (the slope error:
+    it vanishes at both ends, so it is at most w/2 times the largest curvature error), and
+    the contact is regular across it (same kind, smooth or on one corner, no slope break
+    of the profile crossed, the contact point moving linearly to 10 %); otherwise it is
+    halved, down to ``kink_step`` for an irregular cell and ``min_step`` for the others.
+    For a path that is C^6 on the cell the interpolation error is
+    ``f^(6)(x) (x - a)^3 (x - b)^3 / 720`` (Burden & Faires, Numerical Analysis,
+    sec. 3.4), whose value and second derivative peak at the midpoint, so the midpoint
+    check bounds the error to leading order.  Cells still failing at that size (they hold
+    a kink of the path: a contact jump, a corner touch-down, a curvature jump of the
+    profile under the contact) are evaluated by the exact search.
+    """
+
+    def __init__(self, path: WheelCentrePath, lo: float, hi: float, tol: float,
+                 initial_step: float | None = None, min_step: float = 1e-5, kink_step: float = 1e-3):
+        R = path.radius
+        self.path, self.lo, self.hi, self.tol = path, float(lo), float(hi), float(tol)
+        step = R / 16.0 if initial_step is None else float(initial_step)
+        reach = _merge_intervals(nonflat_intervals(path.profile) + np.array([-R, R]))
+        reach = np.column_stack((np.maximum(reach[:, 0], lo), np.minimum(reach[:, 1], hi))) if reach.size else reach
+        self.reach = reach[reach[:, 1] >= reach[:, 0]] if reach.size else reach
+        self.exact_evaluations = 0
+        if self.reach.shape[0] == 0:
+            self.nodes = np.zeros(0)
+            return
+        pieces, starts = [], []
+        for a, b in self.reach:
+            n = max(1, int(np.ceil((b - a) / step)))
+            pieces.append(np.linspace(a, b, n + 1))
+        x = np.concatenate(pieces)
+        first = np.cumsum([0] + [p.size for p in pieces])
+        store = {k: v for k, v in self._exact(x).items()}
+        # pending cells: index pairs into the node store (cells inside one reach interval)
+        left = np.concatenate([np.arange(first[i], first[i + 1] - 1) for i in range(len(pieces))])
+        right = left + 1
+        exact_cells = []
+        corners = path.corners
+        while left.size:
+            xa, xb = store["s"][left], store["s"][right]
+            xm = 0.5 * (xa + xb)
+            mid = self._exact(xm)
+            w = xb - xa
+            coef = quintic_hermite_coefficients(w, store["z"][left], store["slope"][left], store["curvature"][left],
+                                                store["z"][right], store["slope"][right], store["curvature"][right])
+            pz, _, pc = quintic_hermite_eval(coef, w, 0.5)
+            ez, ec = np.abs(pz - mid["z"]), np.abs(pc - mid["curvature"])
+            ka, kb, km = store["corner"][left], store["corner"][right], mid["corner"]
+            ia, ib = store["xi"][left], store["xi"][right]
+            same_kind = (ka == kb) & (kb == km) & (~ka | (ia == ib))
+            lin = np.abs(mid["xi"] - 0.5 * (ia + ib)) <= 0.1 * np.abs(ib - ia) + 1e-12 * R
+            if corners.size:
+                crossed = (np.searchsorted(corners, np.minimum(ia, ib), side="right")
+                           < np.searchsorted(corners, np.maximum(ia, ib), side="left"))
+            else:
+                crossed = np.zeros(left.shape, dtype=bool)
+            regular = same_kind & lin & ~crossed
+            # checked at a quarter of the promised bounds: the midpoint error is the leading term
+            q = 0.25 * tol
+            ok = regular & (ez <= q) & (ec <= 1e4 * q) & (0.5 * w * ec <= 1e2 * q)
+            bad = ~ok
+            small = bad & ((0.5 * w < min_step) | (~regular & (0.5 * w < kink_step)))
+            exact_cells.append(np.column_stack((xa[small], xb[small])))
+            split = bad & ~small
+            n0 = store["s"].size
+            new_idx = n0 + np.arange(int(split.sum()))
+            for key in store:
+                store[key] = np.concatenate((store[key], mid[key][split]))
+            left, right = (np.concatenate((left[split], new_idx)), np.concatenate((new_idx, right[split])))
+        order = np.argsort(store["s"], kind="stable")
+        for key in store:
+            store[key] = store[key][order]
+        self.nodes = store["s"]
+        w = np.diff(self.nodes)
+        w_safe = np.where(w > 0.0, w, 1.0)
+        self._coef = quintic_hermite_coefficients(w_safe, store["z"][:-1], store["slope"][:-1], store["curvature"][:-1],
+                                                  store["z"][1:], store["slope"][1:], store["curvature"][1:])
+        self._width = w_safe
+        exact_cells = np.concatenate(exact_cells) if exact_cells else np.zeros((0, 2))
+        self.exact_cells = exact_cells
+        self._exact_flag = np.zeros(max(self.nodes.size - 1, 0), dtype=bool)
+        if exact_cells.size:
+            k = np.searchsorted(self.nodes, 0.5 * exact_cells.sum(axis=1), side="right") - 1
+            self._exact_flag[k] = True
+
+    def _exact(self, x):
+        self.exact_evaluations += x.size
+        c = wheel_contact(self.path.profile, x, self.path.radius, self.path.samples, self.path.corners)
+        return {"s": x, "z": c["z"], "slope": c["slope"], "curvature": c["curvature"], "xi": c["xi"],
+                "corner": c["corner"]}
+
+    def evaluate(self, s):
+        """(height, slope, curvature) at ``s`` (any shape inside [lo, hi])."""
+        s = np.asarray(s, dtype=float)
+        flat = s.ravel()
+        z = self.path.profile.height(flat) if flat.size else np.zeros(0)
+        slope = np.zeros(flat.shape)
+        curv = np.zeros(flat.shape)
+        inside = np.flatnonzero(_in_intervals(flat, self.reach) >= 0) if self.nodes.size > 1 else np.zeros(0, int)
+        if inside.size:
+            x = flat[inside]
+            k = np.clip(np.searchsorted(self.nodes, x, side="right") - 1, 0, self.nodes.size - 2)
+            w = self._width[k]
+            p, dp, d2p = quintic_hermite_eval(self._coef[:, k], w, (x - self.nodes[k]) / w)
+            z[inside], slope[inside], curv[inside] = p, dp, d2p
+            ex = self._exact_flag[k]
+            if np.any(ex):
+                sel = inside[ex]
+                c = self._exact(flat[sel])
+                z[sel], slope[sel], curv[sel] = c["z"], c["slope"], c["curvature"]
+        return z.reshape(s.shape), slope.reshape(s.shape), curv.reshape(s.shape)
+
+
 class BridgedProfile(Profile):
     """Profile averaged over a contact length ``length`` (the fixed-footprint model;
-    see the module docstring).  The height integral is exact to round-off: Gauss-Legendre
-    (8 points) on sub-intervals that never straddle a slope break of the profile."""
+    see the module docstring).
 
-    def __init__(self, profile: Profile, length: float, panels_per_metre: float = 2000.0):
+    The primitive ``P(x) = integral of h`` is exact at nodes ``panel`` apart on the
+    non-flat stretches (Gauss-Legendre, 8 points, on panels that never straddle a slope
+    break) and a single panel across each flat stretch (where ``P`` is linear); between
+    nodes it is the quintic Hermite interpolant of ``P, P' = h, P'' = h'``, whose error is
+    at most ``panel^6 / 46080 max|h^(5)|`` (Burden & Faires, sec. 3.4): below 1e-15 m for
+    the obstacle shapes of :mod:`hullvib.terrain` at the default ``panel = 1 mm``."""
+
+    def __init__(self, profile: Profile, length: float, panel: float = 1e-3):
         if not isinstance(profile, Profile):
             raise TerrainError(f"profile must be a Profile, got {type(profile).__name__}")
         L = float(length)
@@ -281,13 +535,21 @@ class BridgedProfile(Profile):
         e0, e1 = profile.extent
         breaks = profile_corners(profile)
         breaks = breaks[(breaks >= e0) & (breaks <= e1)]
-        n = max(1, int(np.ceil((e1 - e0) * panels_per_metre)))
-        nodes = np.unique(np.concatenate((np.linspace(e0, e1, n + 1), breaks)))
+        pieces = [np.array([e0, e1], dtype=float), breaks]
+        for a, b in nonflat_intervals(profile):
+            a, b = max(a, e0), min(b, e1)
+            if b > a:
+                pieces.append(np.linspace(a, b, max(1, int(np.ceil((b - a) / panel))) + 1))
+        nodes = np.unique(np.concatenate(pieces))
         self._nodes = nodes
         self._gx, self._gw = np.polynomial.legendre.leggauss(8)
         if nodes.size > 1:
             seg = self._integrate(nodes[:-1], nodes[1:])
             self._cum = np.concatenate(([0.0], np.cumsum(seg)))
+            h, dh = profile.height(nodes), profile.slope(nodes)
+            w = np.diff(nodes)
+            self._coef = np.ascontiguousarray(quintic_hermite_coefficients(w, self._cum[:-1], h[:-1], dh[:-1],
+                                                                           self._cum[1:], h[1:], dh[1:]))
         else:
             self._cum = np.zeros(1)
         # constant heights beyond the extent
@@ -306,8 +568,10 @@ class BridgedProfile(Profile):
         e0, e1 = self.profile.extent
         nodes = self._nodes
         xc = np.clip(x, e0, e1)
-        k = np.clip(np.searchsorted(nodes, xc, side="right") - 1, 0, max(nodes.size - 2, 0))
-        inner = self._cum[k] + (self._integrate(nodes[k], xc) if nodes.size > 1 else 0.0)
+        if nodes.size > 1:
+            inner = _piecewise_quintic(nodes, self._coef, xc.ravel(), e0, e1).reshape(xc.shape)
+        else:
+            inner = np.zeros_like(xc)
         return (inner + np.where(x < e0, self._h_left * (x - e0), 0.0)
                 + np.where(x > e1, self._h_right * (x - e1), 0.0))
 
@@ -316,15 +580,18 @@ class BridgedProfile(Profile):
         half = 0.5 * self.length
         return (self._primitive(s + half) - self._primitive(s - half)) / self.length
 
-    def slope(self, s):
+    def _difference(self, s, fn):
+        """(fn(s + L/2) - fn(s - L/2)) / L, one call of fn."""
         s = np.asarray(s, dtype=float)
         half = 0.5 * self.length
-        return (self.profile.height(s + half) - self.profile.height(s - half)) / self.length
+        both = fn(np.stack((s + half, s - half)))
+        return (both[0] - both[1]) / self.length
+
+    def slope(self, s):
+        return self._difference(s, self.profile.height)
 
     def curvature(self, s):
-        s = np.asarray(s, dtype=float)
-        half = 0.5 * self.length
-        return (self.profile.slope(s + half) - self.profile.slope(s - half)) / self.length
+        return self._difference(s, self.profile.slope)
 
     @property
     def extent(self) -> tuple[float, float]:

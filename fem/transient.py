@@ -120,7 +120,7 @@ def wheel_path(profile, ter: dict):
     if ter.get("track_bridging"):
         profile = bridged_profile(profile, float(ter["track_bridging"]))
     if ter.get("wheel_radius"):
-        profile = WheelCentrePath(profile, float(ter["wheel_radius"]))
+        profile = WheelCentrePath(profile, float(ter["wheel_radius"]), tolerance=1e-9)
     return profile
 
 

@@ -207,3 +207,44 @@ def test_bridged_profile_is_moving_average():
     z = WheelCentrePath(b, 0.3).height(s)
     assert np.all(z >= b.height(s) - 1e-12)
     assert bridged_profile(FlatProfile(), 0.2).height(np.zeros(3)).tolist() == [0, 0, 0]
+
+
+def test_quintic_hermite_reproduces_a_quintic():
+    # two-point Hermite interpolation with value, slope and curvature at both ends is exact
+    # for polynomials of degree <= 5 (Burden & Faires, Numerical Analysis, sec. 3.4)
+    from hullvib.road_wheel import quintic_hermite_coefficients, quintic_hermite_eval
+
+    c = np.array([0.3, -1.2, 0.7, 2.1, -0.4, 0.9])
+    f = np.polynomial.Polynomial(c)
+    a, b = 0.2, 0.65
+    coef = quintic_hermite_coefficients(b - a, f(a), f.deriv()(a), f.deriv(2)(a), f(b), f.deriv()(b), f.deriv(2)(b))
+    x = np.linspace(a, b, 41)
+    p, dp, d2p = quintic_hermite_eval(coef, b - a, (x - a) / (b - a))
+    np.testing.assert_allclose(p, f(x), atol=1e-13)
+    np.testing.assert_allclose(dp, f.deriv()(x), atol=1e-12)
+    np.testing.assert_allclose(d2p, f.deriv(2)(x), atol=1e-11)
+
+
+@pytest.mark.parametrize("profile, bridging", [
+    (ObstacleSequence([Obstacle("haversine", 0.1, 0.2, 0.0), Obstacle("sine", -0.08, 0.5, 1.5)]), None),
+    (ObstacleSequence([Obstacle("trapezoid", 0.095, 1.4, 0.0, ramp=0.35, rounding=0.25),
+                       Obstacle("trapezoid", 0.04, 0.8, 5.0, ramp=0.2, rounding=0.25)]), 0.15),
+], ids=["bump-and-pothole", "bridged-blocks"])
+def test_tabulated_path_within_its_tolerance_of_the_exact_search(profile, bridging):
+    # reference: the exact contact search at every position (tolerance=None); the table promises
+    # tol in height, 100 tol /m in slope and 1e4 tol /m^2 in curvature, kinks included
+    tol = 1e-9
+    if bridging:
+        profile = bridged_profile(profile, bridging)
+    exact = WheelCentrePath(profile, 0.32)
+    fast = WheelCentrePath(profile, 0.32, tolerance=tol)
+    e0, e1 = profile.extent
+    s = np.sort(np.random.default_rng(7).uniform(e0 - 1.0, e1 + 1.0, 6000))
+    ref = exact.contact(s)
+    np.testing.assert_allclose(fast.height(s), ref["z"], rtol=0, atol=tol)
+    np.testing.assert_allclose(fast.slope(s), ref["slope"], rtol=0, atol=100 * tol)
+    np.testing.assert_allclose(fast.curvature(s), ref["curvature"], rtol=0, atol=1e4 * tol)
+    # the table is built once: far fewer exact searches than positions on a long record
+    s_long = np.linspace(e0 - 1.0, e1 + 1.0, 200_000)
+    fast.height(s_long)
+    assert fast.table.exact_evaluations < 0.5 * s_long.size
