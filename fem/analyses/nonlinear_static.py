@@ -64,24 +64,43 @@ def static_equilibrium(K, system: NonlinearSystem, f, *, u_p=None, K_fp=None, to
         if sysc.D_p is not None:
             dp = sysc.D_p @ u_p
     if not use_dense(nf, solver):
-        from .condensed_newton import STATUS_OK, STATUS_OUT_OF_RANGE, condensed_static  # noqa: PLC0415
-
-        u, status, it = condensed_static(K, sysc, rhs, dp, tol=tol, max_iter=max_iter,
-                                         solver="auto" if solver == "dense" else solver)
-        if status == STATUS_OK:
-            return u
-        delta = sysc.D_f @ u + dp
-        if status == STATUS_OUT_OF_RANGE:
-            raise ModelError("static equilibrium: a spring left the range of its law (e.g. hydro-gas compression "
-                             "beyond V0/A)")
+        return _condensed_equilibrium(K, sysc, rhs, dp, tol, max_iter, solver)
+    try:
+        return _full_newton_equilibrium(K, sysc, rhs, dp, tol, max_iter, solver)
+    except ModelError as first:
+        # the full Newton can stall where springs sit at a kink (compression-only contacts
+        # at zero load); the condensed solve converges there
         try:
-            F, _ = els.spring_forces(delta)
-        except SpringOutOfRange:
-            F = np.full(els.n_springs, np.nan)
-        r = rhs - K @ u - sysc.D_f.T @ np.nan_to_num(F)
-        raise ModelError(f"static equilibrium did not converge in {max_iter} Newton iterations on the spring "
-                         f"deflections (residual {np.linalg.norm(r):.3g} N); worst spring: "
-                         f"{worst_spring(sysc, r, delta, F)}")
+            return _condensed_equilibrium(K, sysc, rhs, dp, tol, max_iter, "auto")
+        except ModelError:
+            raise first from None
+
+
+def _condensed_equilibrium(K, sysc, rhs, dp, tol, max_iter, solver):
+    from .condensed_newton import STATUS_OK, STATUS_OUT_OF_RANGE, condensed_static  # noqa: PLC0415
+
+    els = sysc.elements
+    u, status, it = condensed_static(K, sysc, rhs, dp, tol=tol, max_iter=max_iter,
+                                     solver="auto" if solver == "dense" else solver)
+    if status == STATUS_OK:
+        return u
+    delta = sysc.D_f @ u + dp
+    if status == STATUS_OUT_OF_RANGE:
+        raise ModelError("static equilibrium: a spring left the range of its law (e.g. hydro-gas compression "
+                         "beyond V0/A)")
+    try:
+        F, _ = els.spring_forces(delta)
+    except SpringOutOfRange:
+        F = np.full(els.n_springs, np.nan)
+    r = rhs - K @ u - sysc.D_f.T @ np.nan_to_num(F)
+    raise ModelError(f"static equilibrium did not converge in {max_iter} Newton iterations on the spring "
+                     f"deflections (residual {np.linalg.norm(r):.3g} N); worst spring: "
+                     f"{worst_spring(sysc, r, delta, F)}")
+
+
+def _full_newton_equilibrium(K, sysc, rhs, dp, tol, max_iter, solver):
+    els = sysc.elements
+    nf = K.shape[0]
     tang = TangentFactor(use_dense(nf, solver), solver)
     Df = sysc.D_f
 
