@@ -51,7 +51,7 @@ def bump():
         integ = res.timings["integration"]
         n = res.summary["nsteps"]
         rows[name] = integ / n
-        print(f"{name}: {res.summary.get('free_dofs')} free DOFs, {n} steps, integration "
+        print(f"{name}: {res.summary['solver_info'].get('nfree')} free DOFs, {n} steps, integration "
               f"{integ:.2f} s = {1e3 * integ / n:.3f} ms/step, prepare {t_prep:.2f} s")
     ratio = rows["bump_40kmh_liftoff.toml"] / rows["bump_40kmh.toml"]
     print(f"lift-off / linear, per step: {ratio:.2f}")
@@ -82,7 +82,7 @@ def apg(duration=None, profile=False):
     info = res.summary["solver_info"]
     cb = res.summary.get("craig_bampton", {})
     print(f"apg 40 km/h, craig-bampton: {res.summary['nsteps']} steps of {res.summary['dt']:g} s")
-    print(f"  sizes: {res.summary.get('dofs')} DOFs, {res.summary.get('free_dofs')} free, interface "
+    print(f"  sizes: {info.get('nfree')} free DOFs, interface "
           f"{cb.get('boundary_dofs')}, modes {cb.get('fixed_interface_modes')}, residual vectors "
           f"{cb.get('residual_vectors')}, reduced {cb.get('reduced_size')}")
     print(f"  prepare {t_prep:.2f} s, reduction {tim.get('reduction', 0):.2f} s, terrain {t_ter:.2f} s, "
