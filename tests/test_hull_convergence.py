@@ -20,7 +20,9 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def _modes(tmp_path, size: float | None) -> np.ndarray:
-    model = open(os.path.join(ROOT, "cases", "tracked_hull", "model.toml")).read()
+    # the hull (hull.toml) and its linear tyres (the [[springs]] of model.toml) in one file
+    tyres = open(os.path.join(ROOT, "cases", "tracked_hull", "model.toml")).read().split("[[springs]]", 1)[1]
+    model = open(os.path.join(ROOT, "cases", "tracked_hull", "hull.toml")).read() + "\n[[springs]]" + tyres
     if size is not None:
         mesh = tmp_path / f"hull_{size}.msh"
         subprocess.run([sys.executable, "-m", "hullvib.cli", "mesh", "tracked-hull", "--size", str(size), "--out",

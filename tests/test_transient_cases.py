@@ -184,9 +184,9 @@ def coarse_bump(tmp_path_factory):
     mesh = tmp / "hull.msh"
     subprocess.run([sys.executable, "-m", "hullvib.cli", "mesh", "tracked-hull", "--size", "0.4", "--out", str(mesh),
                     "--quiet"], check=True)
-    model = open(os.path.join(ROOT, "cases", "tracked_hull", "model.toml")).read()
-    model = re.sub(r'file = ".*tracked_hull.msh"', 'file = "hull.msh"', model)
-    (tmp / "model.toml").write_text(model)
+    for name in ("hull.toml", "model.toml"):  # model.toml includes hull.toml, which names the mesh
+        text = open(os.path.join(ROOT, "cases", "tracked_hull", name)).read()
+        (tmp / name).write_text(re.sub(r'file = ".*tracked_hull.msh"', 'file = "hull.msh"', text))
     bump = open(os.path.join(ROOT, "cases", "tracked_hull", "bump_40kmh.toml")).read()
     bump = bump.replace("duration = 1.8", "duration = 0.9").replace("pvd_every = 20", "pvd_every = 100")
     # one extra probe on each wheel-ground node: its uz must start exactly at its own arrival time
