@@ -71,6 +71,9 @@ def rigid_hull_case(folder, **analysis):
     model = (RIDE18 / "model.toml").read_text()
     model = model.replace('file = "../../meshes/ride18.msh"', 'file = "rigid_hull.msh"')
     assert 'file = "rigid_hull.msh"' in model
+    course_file = (RIDE18.parent / "apg_blocks.toml").as_posix()
+    model = model.replace('include = "../apg_blocks.toml"', f'include = "{course_file}"')
+    assert course_file in model
     model += """
 # the hull plates: (nearly) massless and, all their nodes being slaves of the CG's rigid link, rigid.
 # rho = 1e-9 kg/m^3 (the plates weigh ~1e-9 kg): the shell kernels refuse rho = 0

@@ -159,24 +159,22 @@ def condensed_newton(y_lin, S, dp, w0, c1, ns, skind, soff, spar, dkind, doff, d
 
 
 class DenseFactor:
-    """``solve(b)`` with a dense Cholesky (or LU) factor of a small symmetric matrix."""
+    """``solve(b)`` for a small symmetric matrix by its explicit inverse (Cholesky-based when
+    positive definite): one dense mat-vec per solve, the cheapest form for the few hundred
+    unknowns of a reduced model solved every step."""
 
     def __init__(self, A):
         import scipy.linalg as sla  # noqa: PLC0415
 
         A = A.toarray() if sp.issparse(A) else np.asarray(A, dtype=float)
-        self._sla = sla
         try:
-            self._cho = sla.cho_factor(A)
-            self._lu = None
+            cho = sla.cho_factor(A)
+            self.inverse = sla.cho_solve(cho, np.eye(A.shape[0]))
         except np.linalg.LinAlgError:
-            self._cho = None
-            self._lu = sla.lu_factor(A)
+            self.inverse = np.linalg.inv(A)
 
     def solve(self, b):
-        if self._cho is not None:
-            return self._sla.cho_solve(self._cho, b)
-        return self._sla.lu_solve(self._lu, b)
+        return self.inverse @ b
 
 
 class CondensedNewtonStep(StepSolver):
