@@ -415,22 +415,10 @@ def crew_station_metrics(time, floor_accel_dict: dict, *, m: float = SEAT_MASS, 
         seat, fl = r["seat"], r["floor"]
         seat_info = {"m": float(m), "k": float(k), "c": float(c), "frequency": float(r["seat_frequency"]),
                      "damping_ratio": float(r["seat_damping_ratio"])}
-        stations[name] = {
-            "a_w": _num(seat["a_w"]),
-            "vdv": _num(seat["vdv"]),
-            "mtvv": _num(seat["mtvv"]),
-            "crest_factor": _num(seat["crest_factor"]),
-            "peak": _num(seat["peak"]),
-            "rms": _num(seat["rms"]),
-            "comfort": seat["comfort"],
-            "comfort_bands": list(seat["comfort_bands"]),
-            "absorbed_power": _num(r["absorbed_power"]),
-            "ride_limited": bool(r["ride_limited"]),
-            "floor_a_w": _num(fl["a_w"]),
-            "floor_vdv": _num(fl["vdv"]),
-            "floor_mtvv": _num(fl["mtvv"]),
-            "floor_peak": _num(fl["peak"]),
-        }
+        stations[name] = {key: _num(seat[key]) for key in ("a_w", "vdv", "mtvv", "crest_factor", "peak", "rms")}
+        stations[name].update(comfort=seat["comfort"], comfort_bands=list(seat["comfort_bands"]),
+                              absorbed_power=_num(r["absorbed_power"]), ride_limited=bool(r["ride_limited"]))
+        stations[name].update({f"floor_{key}": _num(fl[key]) for key in ("a_w", "vdv", "mtvv", "peak")})
     return {"seat": seat_info, "weighting": weighting, "skip": float(skip), "ride_limit_w": RIDE_LIMIT_W,
             "stations": stations}
 
