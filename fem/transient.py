@@ -474,6 +474,12 @@ def craig_bampton_basis(K_ff, M_ff, C_ff, K_fp, C_fp, M_fp, system, f_f, u0, n_m
             cols.update(np.flatnonzero(np.asarray(abs(A).sum(axis=1)).ravel()).tolist())
     boundary = np.array(sorted(cols), dtype=np.int64)
     extra = None if f_f is None else np.asarray(f_f, float)[:, None]
+    if solver == "auto":
+        # the fixed-interface problem is positive definite: the Cholesky backend when installed
+        # (the modal run keeps SuperLU for ARPACK, whose recorded frequencies it reproduces)
+        from .linalg import available_solvers
+
+        solver = "cholespy" if "cholespy" in available_solvers() else "auto"
     basis = craig_bampton(K_ff, M_ff, boundary, n_modes, extra_loads=extra, boundary_inertia=boundary_inertia,
                           solver=solver)
     # system modes at the start state: springs at their tangent rate
