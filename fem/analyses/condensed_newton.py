@@ -158,6 +158,66 @@ def condensed_newton(y_lin, S, dp, w0, c1, ns, skind, soff, spar, dkind, doff, d
         it += 1
 
 
+@njit(cache=True)
+def dense_condensed_steps(Ainv, M, C, has_C, E, Dd, G, S, loads, DP, DVP, u, v, a, coef, ns, skind, soff, spar,
+                          dkind, doff, dpar, tol, ref, max_iter, y, g, gp, status, kref, s0, iters, every, first_el,
+                          EDel, EF, EV, EFd, r_every, field_every, ptr, ind, val, Yu, Yv, Ya, UF):
+    """A block of condensed steps of a small dense (reduced) model in one compiled loop.
+
+    The same step as :meth:`CondensedNewtonStep.advance` (module docstring) with the linear
+    part given by its inverse ``Ainv``; the element samples of the steps that are multiples of
+    ``every`` go to rows ``step // every - first_el`` of ``EDel, EF, EV, EFd``. Returns -1, or
+    the step that failed (``status`` as :func:`condensed_newton` leaves it).
+    """
+    n = u.shape[0]
+    m = E.shape[0]
+    nd = m - ns
+    c0, c1, c2, c3, c4, c5 = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5]
+    hm = np.empty(n)
+    hc = np.empty(n)
+    du = np.empty(n)
+    w0 = np.empty(nd)
+    for j in range(loads.shape[0]):
+        step = s0 + 1 + j
+        for i in range(n):
+            hm[i] = c0 * u[i] + c2 * v[i] + c3 * a[i]
+            hc[i] = c1 * u[i] + c4 * v[i] + c5 * a[i]
+        b = loads[j] + M @ hm
+        if has_C:
+            b = b + C @ hc
+        u_lin = Ainv @ b
+        y_lin = E @ u_lin
+        if nd > 0:
+            w = Dd @ hc
+            for d in range(nd):
+                w0[d] = DVP[j, d] - w[d]
+        y[:] = y_lin - S @ g
+        condensed_newton(y_lin, S, DP[j], w0, c1, ns, skind, soff, spar, dkind, doff, dpar, tol, ref[0], max_iter,
+                         y, g, gp, status, kref)
+        if status[0] != 0:
+            return step
+        iters[step] = status[1]
+        u_new = u_lin - G @ g
+        for i in range(n):
+            du[i] = u_new[i] - u[i]
+        newmark_corrector(u, v, a, du, coef, u, v, a)
+        sq = 0.0
+        for s_ in range(ns):
+            dd = y[s_] + DP[j, s_]
+            sq += dd * dd
+        ref[0] = max(ref[0], np.sqrt(sq))
+        record_sample(step, u, v, a, r_every, field_every, ptr, ind, val, Yu, Yv, Ya, UF)
+        if step % every == 0:
+            k = step // every - first_el
+            for s_ in range(ns):
+                EDel[k, s_] = y[s_] + DP[j, s_]
+                EF[k, s_] = g[s_]
+            for d in range(nd):
+                EV[k, d] = c1 * y[ns + d] + w0[d]
+                EFd[k, d] = g[ns + d]
+    return -1
+
+
 class DenseFactor:
     """``solve(b)`` for a small symmetric matrix by its explicit inverse (Cholesky-based when
     positive definite): one dense mat-vec per solve, the cheapest form for the few hundred
@@ -230,6 +290,11 @@ class CondensedNewtonStep(StepSolver):
         self.samples: list = []
         self.y = np.zeros(m)
         self.kref = np.zeros(self.ns)
+        self.ref = np.zeros(1)
+        self.compiled = isinstance(factor, DenseFactor)
+        if self.compiled:
+            self.dense = tuple(np.ascontiguousarray(X, dtype=float) for X in (
+                factor.inverse, M, C if self.has_C else np.zeros((1, 1)), self.E.toarray(), self.Dd.toarray(), self.G))
 
     def start(self, u, v, F0, Fd0, dp0, dvp0) -> None:
         """Initial element forces (the first step's start value) and the step-0 element sample."""
@@ -238,7 +303,9 @@ class CondensedNewtonStep(StepSolver):
         delta0 = (self.sysc.D_f @ u + dp0) if self.ns else np.zeros(0)
         vel0 = (self.Dd @ v + dvp0) if self.nd else np.zeros(0)
         self.ref_u = float(np.linalg.norm(delta0))
-        self.samples = [(delta0, np.asarray(F0, float).copy(), vel0, np.asarray(Fd0, float).copy())]
+        self.ref[0] = self.ref_u
+        self.samples = [tuple(np.atleast_2d(np.asarray(x, dtype=float)).reshape(1, -1)
+                              for x in (delta0, F0, vel0, Fd0))]
 
     def advance(self, s0: int, loads: np.ndarray, state: NewmarkState, samples: SampleBlock) -> None:
         p, sysc = self.problem, self.sysc
@@ -253,6 +320,21 @@ class CondensedNewtonStep(StepSolver):
         du = np.empty(self.n)
         status = self.status
         y, g, gp = self.y, self.g, self.gp
+        if self.compiled:
+            every = self.every
+            first_el = s0 // every + 1
+            count = (s1 - 1) // every - s0 // every
+            blocks = [np.zeros((count, k)) for k in (ns, ns, nd, nd)]
+            Ainv, Md, Cd, Ed, Ddd, Gd = self.dense
+            failed = dense_condensed_steps(Ainv, Md, Cd, self.has_C, Ed, Ddd, Gd, S, np.ascontiguousarray(loads),
+                                           np.ascontiguousarray(DP), np.ascontiguousarray(DVP), u, v, a, coef, ns,
+                                           *self.springs, *self.dampers, self.tol, self.ref, self.max_iter, y, g, gp,
+                                           status, self.kref, s0, self.iterations, every, first_el, *blocks,
+                                           *samples.args)
+            if failed >= 0:
+                self._fail(int(failed), u)
+            self.samples.append(tuple(blocks))
+            return
         for j in range(loads.shape[0]):
             step = s0 + 1 + j
             b = loads[j] + M @ (c0 * u + c2 * v + c3 * a)
@@ -275,7 +357,7 @@ class CondensedNewtonStep(StepSolver):
             record_sample(step, u, v, a, *samples.args)
             if step % self.every == 0:
                 vel = c1 * y[ns:] + w0
-                self.samples.append((delta.copy(), g[:ns].copy(), vel.copy(), g[ns:].copy()))
+                self.samples.append((delta[None].copy(), g[None, :ns].copy(), vel[None].copy(), g[None, ns:].copy()))
 
     def _fail(self, step: int, u_try) -> None:
         st, it, spring = int(self.status[0]), int(self.status[1]), int(self.status[2])
@@ -300,7 +382,7 @@ class CondensedNewtonStep(StepSolver):
         """Sampled element deflections, forces, damper velocities and forces: four (nout, k) arrays."""
         if not self.samples:
             return None
-        return tuple(np.array([smp[i] for smp in self.samples]) for i in range(4))
+        return tuple(np.concatenate([smp[i] for smp in self.samples], axis=0) for i in range(4))
 
     def info(self):
         it = self.iterations[1:]
