@@ -211,7 +211,15 @@ def test_dict_and_file_give_the_same_case(tmp_path):
 def test_every_case_file_loads():
     files = sorted((REPO / "cases").rglob("*.toml"))
     assert len(files) >= 10
+    import tomllib
+
+    texts = {f: f.read_text() for f in files}
     for f in files:
+        raw = tomllib.loads(texts[f])
+        if "mesh" not in raw and "include" not in raw:
+            # a shared fragment (e.g. a terrain course): it must be included by a case that loads
+            assert any(f.name in t for g, t in texts.items() if g != f), f"{f} is not a case and nothing includes it"
+            continue
         case = load_case(f, require_analysis=False)
         assert case.data["analysis"]["type"] in schema.ANALYSIS_TYPES
 
