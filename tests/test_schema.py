@@ -244,6 +244,8 @@ def test_json_schema_accepts_every_case_and_rejects_a_bad_one():
     for f in sorted((REPO / "cases").rglob("*.toml")):
         with open(f, "rb") as fh:
             raw = tomllib.load(fh)
+        if "mesh" not in raw and "include" not in raw:
+            continue  # a shared fragment (the apg-blocks course), checked through the cases that include it
         if "include" not in raw:  # a file with includes is only part of a case
             raw.setdefault("analysis", {"type": "static"})  # model files (hullvib info)
             assert list(validator.iter_errors(raw)) == [], f
