@@ -106,3 +106,52 @@ def reference_newmark(K, C, M, dt, nsteps, p, u0=None, v0=None, beta=0.25, gamma
         u[i + 1], v[i + 1], a[i + 1] = u[i] + du, v[i] + dv, a[i] + da
         p_prev = p_next
     return u, v, a
+
+
+# a beam "bicycle" on two springs over a haversine bump (meshes/examples/bicycle.inp): a small
+# transient case for input checks
+BICYCLE = f"""
+[mesh]
+file = "{(MESHES / 'bicycle.inp').as_posix()}"
+""" + STEEL + """
+[[beams]]
+set = "body"
+material = "steel"
+section = { shape = "tube", d = 0.2, t = 0.01 }
+
+[[springs]]
+set = "suspension"
+stiffness = [1e6, 1e6, 2e5, 0.0, 0.0, 0.0]
+
+[[masses]]
+nodes = "body_nodes"
+mass = 1000.0
+distribute = "equal"
+
+[[supports]]
+nodes = "ground"
+fix = ["ux", "uy", "uz"]
+driven = "terrain"
+
+[[supports]]
+nodes = "body_nodes"
+fix = ["uy", "rx", "rz"]
+
+[terrain]
+profile = "haversine"
+height = 0.05
+length = 0.5
+start = 1.0
+
+[motion]
+speed_kmh = 20.0
+
+[[probes]]
+name = "centre"
+nodes = "centre"
+
+[analysis]
+type = "transient"
+dt = 0.002
+duration = 0.1
+"""

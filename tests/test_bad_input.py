@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import MESHES, STEEL, line_mesh, result_files, run_cli, write_case, write_mesh
+from conftest import BICYCLE, MESHES, STEEL, line_mesh, result_files, run_cli, write_case, write_mesh
 
 # --------------------------------------------------------------------------- base cases
 BEAM_MODAL = """
@@ -54,51 +54,6 @@ type = "modal"
 modes = 3
 """
 
-BICYCLE = f"""
-[mesh]
-file = "{(MESHES / 'bicycle.inp').as_posix()}"
-""" + STEEL + """
-[[beams]]
-set = "body"
-material = "steel"
-section = { shape = "tube", d = 0.2, t = 0.01 }
-
-[[springs]]
-set = "suspension"
-stiffness = [1e6, 1e6, 2e5, 0.0, 0.0, 0.0]
-
-[[masses]]
-nodes = "body_nodes"
-mass = 1000.0
-distribute = "equal"
-
-[[supports]]
-nodes = "ground"
-fix = ["ux", "uy", "uz"]
-driven = "terrain"
-
-[[supports]]
-nodes = "body_nodes"
-fix = ["uy", "rx", "rz"]
-
-[terrain]
-profile = "haversine"
-height = 0.05
-length = 0.5
-start = 1.0
-
-[motion]
-speed_kmh = 20.0
-
-[[probes]]
-name = "centre"
-nodes = "centre"
-
-[analysis]
-type = "transient"
-dt = 0.002
-duration = 0.1
-"""
 
 
 @dataclass

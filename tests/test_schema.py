@@ -15,63 +15,13 @@ from pathlib import Path
 
 import pytest
 
-from conftest import EXAMPLES, MESHES, REPO, result_files, write_case
+from conftest import BICYCLE, EXAMPLES, MESHES, REPO, result_files, write_case
 from hullvib import schema
 from hullvib.case import load_case
 from hullvib.errors import InputError
 
 DOC = REPO / "docs" / "case-files.md"
 
-BICYCLE = f"""
-[mesh]
-file = "{(MESHES / 'bicycle.inp').as_posix()}"
-
-[materials.steel]
-E = 210e9
-nu = 0.3
-rho = 7850.0
-
-[[beams]]
-set = "body"
-material = "steel"
-section = {{ shape = "tube", d = 0.2, t = 0.01 }}
-
-[[springs]]
-set = "suspension"
-stiffness = [1e6, 1e6, 2e5, 0.0, 0.0, 0.0]
-
-[[masses]]
-nodes = "body_nodes"
-mass = 1000.0
-distribute = "equal"
-
-[[supports]]
-nodes = "ground"
-fix = ["ux", "uy", "uz"]
-driven = "terrain"
-
-[[supports]]
-nodes = "body_nodes"
-fix = ["uy", "rx", "rz"]
-
-[terrain]
-profile = "haversine"
-height = 0.05
-length = 0.5
-start = 1.0
-
-[motion]
-speed_kmh = 20.0
-
-[[probes]]
-name = "centre"
-nodes = "centre"
-
-[analysis]
-type = "transient"
-dt = 0.002
-duration = 0.1
-"""
 
 
 def _replace(text: str, old: str, new: str) -> str:
