@@ -77,7 +77,7 @@ def bicycle() -> meshio.Mesh:
 
 
 def square_plate(n: int = 16, a: float = 10.0) -> meshio.Mesh:
-    """Square plate a x a in the x-y plane, n x n quads; 'edges' node set (issue 3 benchmark)."""
+    """Square plate a x a in the x-y plane, n x n quads; 'edges' node set (the simply supported plate benchmark)."""
     x = np.linspace(0.0, a, n + 1)
     X, Y = np.meshgrid(x, x, indexing="ij")
     pts = np.column_stack([X.ravel(), Y.ravel(), np.zeros(X.size)])
