@@ -21,8 +21,8 @@ import numpy as np
 
 from hullvib.case import load_case
 from hullvib.post.report import write_transient_outputs
-from hullvib.prepare import prepare
-from hullvib.transient import build_transient_setup, prescribed_motion, run_transient
+from hullvib.transient import build_transient_setup, prescribed_motion
+from ride18 import timed_transient
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -35,13 +35,8 @@ def run(name, overrides=None):
     case = load_case(os.path.join(ROOT, "cases", "tracked_hull", name))
     if overrides:
         case.data["analysis"].update(overrides)
-    t0 = time.perf_counter()
-    prep = prepare(case)
-    setup = build_transient_setup(prep)
-    t1 = time.perf_counter()
-    res = run_transient(prep, setup)
-    t2 = time.perf_counter()
-    return case, prep, setup, res, t1 - t0, t2 - t1
+    prep, setup, res, t_prep, t_run = timed_transient(case)
+    return case, prep, setup, res, t_prep, t_run
 
 
 def bump():

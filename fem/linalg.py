@@ -66,8 +66,8 @@ _pypardiso = _LazyModule("pypardiso") if _ilu.find_spec("pypardiso") is not None
 _cholespy = _LazyModule("cholespy") if _ilu.find_spec("cholespy") is not None else None
 
 #: order in which ``solver="auto"`` picks a backend (fastest first); the Cholesky-only backends
-#: (:data:`POSITIVE_DEFINITE_ONLY`) are tried first and give way to the next one when the matrix
-#: is not positive definite
+#: (:data:`POSITIVE_DEFINITE_ONLY`) come first in this order and give way to the next one when the
+#: matrix is not positive definite
 AUTO_ORDER = ("cholespy", "cholmod", "superlu", "pardiso")
 
 #: backends that factorise positive definite matrices only

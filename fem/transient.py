@@ -442,8 +442,7 @@ def element_histories(model, system, sampled):
     if gs is not None:
         for j in range(gs.n):
             law = gs.laws[gs.props["law"][j]]
-            kinds.append({"ContactLaw": "contact", "StopsLaw": "stops", "TableLaw": "table",
-                          "HydrogasLaw": "hydrogas", "PolynomialLaw": "polynomial"}.get(type(law).__name__, "other"))
+            kinds.append(law.law_type)
             limits.append((getattr(law, "jounce", np.nan), getattr(law, "rebound", np.nan)))
             ys.append(model.points[gs.conn[j, 0], 1])
     return ElementHistories(

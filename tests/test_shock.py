@@ -92,7 +92,7 @@ def test_undamped_half_sine_classic_values():
         closed = np.abs(2 * r * np.cos(np.pi * r / 2) / (1 - r * r))
     closed = np.where(np.isclose(r, 1.0), np.pi / 2, closed)
     np.testing.assert_allclose(srs.residual, closed, rtol=2e-3, atol=2e-3)
-    assert 1.68 < srs.residual.max() < 1.74
+    assert srs.residual.max() == pytest.approx(closed.max(), rel=2e-3)  # the closed form peaks near 1.7
 
 
 def test_high_frequency_limit_is_peak_input_and_low_frequency_small():

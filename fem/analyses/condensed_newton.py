@@ -332,7 +332,7 @@ class CondensedNewtonStep(StepSolver):
                                            status, self.kref, s0, self.iterations, every, first_el, *blocks,
                                            *samples.args)
             if failed >= 0:
-                self._fail(int(failed), u)
+                self._fail(int(failed))
             self.samples.append(tuple(blocks))
             return
         for j in range(loads.shape[0]):
@@ -347,7 +347,7 @@ class CondensedNewtonStep(StepSolver):
             condensed_newton(y_lin, S, DP[j], w0, c1, ns, *self.springs, *self.dampers, self.tol, self.ref_u,
                              self.max_iter, y, g, gp, status, self.kref)
             if status[0] != STATUS_OK:
-                self._fail(step, u_lin - G @ g)
+                self._fail(step)
             self.iterations[step] = status[1]
             u_new = u_lin - G @ g
             du[:] = u_new - u
@@ -359,7 +359,7 @@ class CondensedNewtonStep(StepSolver):
                 vel = c1 * y[ns:] + w0
                 self.samples.append((delta[None].copy(), g[None, :ns].copy(), vel[None].copy(), g[None, ns:].copy()))
 
-    def _fail(self, step: int, u_try) -> None:
+    def _fail(self, step: int) -> None:
         st, it, spring = int(self.status[0]), int(self.status[1]), int(self.status[2])
         t = self.problem.times[step]
         names = self.sysc.elements.names_springs

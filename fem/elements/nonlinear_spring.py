@@ -309,6 +309,7 @@ class SpringLaw(abc.ABC):
     """A scalar force-deflection law ``F(delta)``; subclasses implement :meth:`evaluate`."""
 
     kind: int = -1
+    law_type: str = ""             # the case-file ``type``
     description: str = ""
 
     @abc.abstractmethod
@@ -332,6 +333,7 @@ class TableLaw(SpringLaw):
     (equal to the secant for linear interpolation).
     """
 
+    law_type = "table"
     kind = LAW_TABLE
 
     def __init__(self, deflection, force, interpolation: str = "pchip", preload: float = 0.0):
@@ -378,6 +380,7 @@ class TableLaw(SpringLaw):
 class PolynomialLaw(SpringLaw):
     """``F = sum_i c_i delta^i`` (Horner)."""
 
+    law_type = "polynomial"
     kind = LAW_POLYNOMIAL
 
     def __init__(self, coefficients):
@@ -398,6 +401,7 @@ class PolynomialLaw(SpringLaw):
 class HydrogasLaw(SpringLaw):
     """Polytropic gas spring ``F = p0 A (V0 / (V0 - A delta))^n`` (static gas force included)."""
 
+    law_type = "hydrogas"
     kind = LAW_HYDROGAS
 
     def __init__(self, p0: float, area: float, volume: float, n: float = 1.4):
@@ -428,6 +432,7 @@ class ContactLaw(SpringLaw):
     Potential ``V = k max(delta - gap, 0)^2 / 2``.
     """
 
+    law_type = "contact"
     kind = LAW_CONTACT
 
     def __init__(self, k: float, gap: float = 0.0):
@@ -454,6 +459,7 @@ class StopsLaw(SpringLaw):
     """Bump and rebound stops: ``k (delta - jounce)`` above ``jounce``, ``k (delta + rebound)``
     below ``-rebound``, zero between (free travel). Potential ``k e^2 / 2`` of the overtravel e."""
 
+    law_type = "stops"
     kind = LAW_STOPS
 
     def __init__(self, k: float, jounce: float, rebound: float):
