@@ -162,13 +162,14 @@ def hull(steps: int, reps: int = 30) -> None:
     newmark.factorize = capture
     prep = api.prepare(api.load(_hull_case(steps), base_dir=os.path.dirname(HULL_BUMP)))
     runs = {}
-    for solver in [s for s in ("cholespy", "superlu") if s in available_solvers()]:
+    for solver in ["auto"] + [s for s in ("cholespy", "superlu") if s in available_solvers()]:
         data = _hull_case(steps, solver=solver)
         c0, w0 = time.process_time(), time.perf_counter()
         res = api.run(api.prepare(api.load(data, base_dir=os.path.dirname(HULL_BUMP))))
         runs[solver] = res
         info = res.summary["solver_info"]
-        print(f"direct, {solver:<9}: {steps} steps, integration {res.timings['integration']:.2f} s wall "
+        name = f"{solver} ({info['solver']})" if solver == "auto" else solver
+        print(f"direct, {name:<16}: {steps} steps, integration {res.timings['integration']:.2f} s wall "
               f"({1e3 * info['loop_seconds'] / steps:.2f} ms/step, factor {info['factor_seconds']:.2f} s); "
               f"run CPU {time.process_time() - c0:.1f} s", flush=True)
     newmark.factorize = original
@@ -177,14 +178,24 @@ def hull(steps: int, reps: int = 30) -> None:
     rhs = np.random.default_rng(0).standard_normal((8, n))
     print(f"K_eff: {n} DOFs, {A.nnz} non-zeros")
     rows = []
+    exact = factorize(A, solver="cholespy" if "cholespy" in available_solvers() else "superlu")
+    x_ref = [exact.solve(r) for r in rhs]
+
+    def error(f):
+        return max(np.linalg.norm(f.solve(r) - x) / np.linalg.norm(x) for r, x in zip(rhs, x_ref))
+
     for name in [s for s in ("cholespy", "pardiso", "superlu") if s in available_solvers()]:
         t0 = time.process_time()
         f = factorize(A, solver=name)
         fcpu = time.process_time() - t0
         cpu, wall = _timed(lambda i: f.solve(rhs[i % 8]), reps)
-        rows.append((f"{name} (double)", fcpu, cpu, wall, 0.0))
-    exact = factorize(A, solver="cholespy" if "cholespy" in available_solvers() else "superlu")
-    x_ref = [exact.solve(r) for r in rhs]
+        rows.append((f"{name} (double)", fcpu, cpu, wall, error(f)))
+        if name == "pardiso":     # the direct path's factor: Cholesky, solves on both cores
+            t0 = time.process_time()
+            f = factorize(A, solver="auto", positive_definite=True, reproducible=False)
+            fcpu = time.process_time() - t0
+            cpu, wall = _timed(lambda i: f.solve(rhs[i % 8]), reps)
+            rows.append(("pardiso Cholesky, fast solves (double)", fcpu, cpu, wall, error(f)))
     lower = sp.tril(A, format="csc")
     lower.sort_indices()
     t0 = time.process_time()
@@ -209,12 +220,13 @@ def hull(steps: int, reps: int = 30) -> None:
         rows.append((f"cholespy float32 + {refinements} refinements", fcpu, cpu, wall, err))
     cpu, wall = _timed(lambda i: A @ rhs[i % 8], reps)
     rows.append(("K_eff mat-vec (for scale)", 0.0, cpu, wall, 0.0))
-    print(f"{'solve of K_eff':<38} {'factor CPU s':>12} {'CPU ms':>8} {'wall ms':>8} {'rel. error':>10}")
+    print(f"{'solve of K_eff':<40} {'factor CPU s':>12} {'CPU ms':>8} {'wall ms':>8} {'rel. error':>10}")
     for name, fcpu, cpu, wall, err in rows:
-        print(f"{name:<38} {fcpu:>12.2f} {cpu:>8.2f} {wall:>8.2f} {err:>10.1e}")
-    if len(runs) == 2:
-        print(f"direct superlu vs cholespy histories: {_history_error(runs['cholespy'].columns, runs['superlu'].columns):.1e}"
-              " of peak")
+        print(f"{name:<40} {fcpu:>12.2f} {cpu:>8.2f} {wall:>8.2f} {err:>10.1e}")
+    for other in ("auto", "superlu"):
+        if other in runs and "cholespy" in runs:
+            print(f"direct {other} vs cholespy histories: "
+                  f"{_history_error(runs['cholespy'].columns, runs[other].columns):.1e} of peak")
     ref = next(iter(runs.values()))
     c0 = time.process_time()
     modal = api.run(api.prepare(api.load(_hull_case(steps, method="modal", modes=25),

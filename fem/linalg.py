@@ -287,6 +287,21 @@ class _CholmodFactorization(Factorization):  # pragma: no cover - optional backe
         return ratios
 
 
+def _scaled_min_eigenvalue_bound(solve, diag: np.ndarray) -> float:
+    """Upper bound on lambda_min(D^-1/2 A D^-1/2) from a Cholesky factor's ``solve`` (``A^-1``):
+    the Rayleigh quotient after two inverse iterations."""
+    s = np.sqrt(diag)
+    u = np.random.default_rng(0).uniform(-1.0, 1.0, diag.size)
+    # S^-1 u = D^1/2 A^-1 D^1/2 u
+    u1 = s * solve(s * u)
+    u2 = s * solve(s * (u1 / np.linalg.norm(u1)))
+    u1 = u1 / np.linalg.norm(u1)
+    if not np.all(np.isfinite(u2)):
+        return 0.0
+    # Rayleigh quotient of u2: u2^T S u2 / u2^T u2 = u2^T u1 / u2^T u2 (S u2 = u1)
+    return float(np.dot(u2, u1) / np.dot(u2, u2))
+
+
 class _NotPositiveDefinite(Exception):
     """A Cholesky-only backend met a non-positive pivot or a numerically singular matrix."""
 
@@ -318,21 +333,8 @@ class _CholespyFactorization(Factorization):
                     np.ascontiguousarray(lower.data, dtype=float), _cholespy.MatrixType.CSC)
         except ValueError as exc:  # "Matrix is not positive definite!"
             raise _NotPositiveDefinite(str(exc)) from None
-        if check_singular and self._scaled_min_eigenvalue_bound(diag) < _CHOLESKY_MIN_SCALED_EIGENVALUE:
+        if check_singular and _scaled_min_eigenvalue_bound(self.solve, diag) < _CHOLESKY_MIN_SCALED_EIGENVALUE:
             raise _NotPositiveDefinite("numerically singular")
-
-    def _scaled_min_eigenvalue_bound(self, diag: np.ndarray) -> float:
-        """Upper bound on lambda_min(D^-1/2 A D^-1/2): Rayleigh quotient after two inverse iterations."""
-        s = np.sqrt(diag)
-        u = np.random.default_rng(0).uniform(-1.0, 1.0, self.n)
-        # S^-1 u = D^1/2 A^-1 D^1/2 u
-        u1 = s * self.solve(s * u)
-        u2 = s * self.solve(s * (u1 / np.linalg.norm(u1)))
-        u1 = u1 / np.linalg.norm(u1)
-        if not np.all(np.isfinite(u2)):
-            return 0.0
-        # Rayleigh quotient of u2: u2^T S u2 / u2^T u2 = u2^T u1 / u2^T u2 (S u2 = u1)
-        return float(np.dot(u2, u1) / np.dot(u2, u2))
 
     def solve(self, b):
         b = np.ascontiguousarray(b, dtype=float)
@@ -392,10 +394,13 @@ class _MKLPardiso:
             cls._lib = lib
         return cls._lib
 
-    def __init__(self, upper: sp.csr_matrix, threads: int):
+    def __init__(self, upper: sp.csr_matrix, threads: int, mtype: int = -2, reproducible: bool = True):
         self._alive = False
         self.lib = self.library()
         self.n = upper.shape[0]
+        #: 2: real symmetric positive definite (Cholesky ``L L^T``); -2: real symmetric indefinite
+        self.mtype = int(mtype)
+        self.reproducible = bool(reproducible)
         self.pt = np.zeros(64, dtype=np.int64)        # internal solver memory pointer
         self.iparm = np.zeros(64, dtype=np.int32)
         ip = self.iparm
@@ -407,14 +412,18 @@ class _MKLPardiso:
         ip[12] = 0      # iparm(13): no weighted matching (keeps the inertia of the matrix itself)
         ip[17] = -1     # iparm(18): report the non-zeros of the factor
         ip[20] = 1      # iparm(21): Bunch-Kaufman 1x1 and 2x2 pivoting
-        ip[23] = 1      # iparm(24): two-level factorisation, which runs on both cores (the classic one
-                        # kept to one here: 3.5 s against 1.8 s wall for the 146k-DOF hull)
+        # iparm(24): two-level factorisation, which runs on both cores (the classic one kept to one
+        # here: 3.5 s against 1.8 s wall for the 146k-DOF hull's L D L^T). The Cholesky factor keeps
+        # the classic one: its solves on two threads were the faster (docs/performance.md)
+        ip[23] = 1 if self.mtype == -2 else 0
         ip[34] = 1      # iparm(35): zero-based indices
         self.threads = max(1, int(threads))
         # iparm(34): conditional numerical reproducibility for this many threads; without it two
         # factorisations of the same matrix in one process differ at rounding level, which a
-        # run with lift-offs and landings amplifies to visible differences in its peaks
-        ip[33] = self.threads
+        # run with lift-offs and landings amplifies to visible differences in its peaks. Off for
+        # a factor made for many fast solves (``reproducible=False``): its solves then run on
+        # both cores, 3 to 4 times faster, and differ between runs at rounding level
+        ip[33] = self.threads if self.reproducible else 0
         self.indptr = np.ascontiguousarray(upper.indptr, dtype=np.int32)
         self.indices = np.ascontiguousarray(upper.indices, dtype=np.int32)
         self.data = np.ascontiguousarray(upper.data, dtype=float)
@@ -464,7 +473,7 @@ class _MKLPardiso:
             x = np.empty_like(bb, order="F")
         err = ctypes.c_int32(0)
         lib.pardiso(self.pt.ctypes.data_as(vp), ctypes.byref(ctypes.c_int32(1)), ctypes.byref(ctypes.c_int32(1)),
-                    ctypes.byref(ctypes.c_int32(-2)), ctypes.byref(ctypes.c_int32(phase)),
+                    ctypes.byref(ctypes.c_int32(self.mtype)), ctypes.byref(ctypes.c_int32(phase)),
                     ctypes.byref(ctypes.c_int32(self.n)), self.data.ctypes.data_as(vp),
                     self.indptr.ctypes.data_as(i32), self.indices.ctypes.data_as(i32),
                     self._ordering(phase).ctypes.data_as(i32),
@@ -474,6 +483,8 @@ class _MKLPardiso:
             self._alive = True
             if err.value == 0:
                 self._keep_ordering()
+        if err.value == -4 and self.mtype == 2:  # a non-positive pivot in the Cholesky factorisation
+            raise _NotPositiveDefinite("PARDISO error -4")
         if err.value == -4:  # zero pivot, numerically singular
             raise RuntimeError("Factor is exactly singular (PARDISO error -4)")
         if err.value == -2 or err.value == -12:
@@ -501,17 +512,26 @@ def _pardiso_threads() -> int:
 
 
 class _PardisoFactorization(Factorization):
-    """MKL PARDISO ``L D L^T`` with Bunch-Kaufman pivots; exact inertia from ``iparm(22), iparm(23)``."""
+    """MKL PARDISO ``L D L^T`` with Bunch-Kaufman pivots; exact inertia from ``iparm(22), iparm(23)``.
+
+    ``cholesky=True``: PARDISO's ``L L^T`` (mtype 2) of a positive definite matrix instead; a matrix
+    that is not positive definite raises :class:`_NotPositiveDefinite` (the caller gives way to the
+    ``L D L^T``). ``reproducible=False``: no conditional numerical reproducibility, and every solve
+    on the factor's threads (see :class:`_MKLPardiso`).
+    """
 
     name = "pardiso"
 
     def __init__(self, A: sp.csc_matrix | None, handle: _MKLPardiso | None = None,
-                 upper: sp.csr_matrix | None = None):
+                 upper: sp.csr_matrix | None = None, cholesky: bool = False, reproducible: bool = True,
+                 check_singular: bool = False):
         super().__init__((A if upper is None else upper).shape[0])
         if upper is None:
             upper = sp.triu(A, format="csr")
             upper.sort_indices()
+        mtype = 2 if cholesky else -2
         if handle is not None and (handle.indptr.size != upper.indptr.size
+                                   or handle.mtype != mtype or handle.reproducible != reproducible
                                    or not np.array_equal(handle.indptr, upper.indptr)
                                    or not np.array_equal(handle.indices, upper.indices)):
             handle.release()
@@ -519,22 +539,34 @@ class _PardisoFactorization(Factorization):
         #: wall time of PARDISO's ordering and symbolic analysis (phase 11); 0 when reused
         self.analysis_seconds = 0.0
         if handle is None:
-            handle = _MKLPardiso(upper, _pardiso_threads())
+            handle = _MKLPardiso(upper, _pardiso_threads(), mtype=mtype, reproducible=reproducible)
             t0 = time.perf_counter()
             handle.call(11)
             self.analysis_seconds = time.perf_counter() - t0
         else:
             handle.data = np.ascontiguousarray(upper.data, dtype=float)
         self._h = handle
-        handle.call(22)
+        try:
+            handle.call(22)
+        except _NotPositiveDefinite:
+            handle.release()
+            raise
         ip = handle.iparm
         if int(ip[13]) > 0:
             # perturbed pivots make the factor inexact (and its inertia unsafe): SuperLU decides
             raise _PivotPerturbed(int(ip[13]))
-        self._neg = int(ip[22])
-        self._zero = self.n - int(ip[21]) - self._neg
-        if self._zero > 0:
-            raise RuntimeError("Factor is exactly singular (PARDISO: zero pivots)")
+        if cholesky:
+            self._neg = 0       # a Cholesky factor exists only for a positive definite matrix
+            if check_singular:
+                diag = upper.diagonal()
+                if _scaled_min_eigenvalue_bound(self.solve, diag) < _CHOLESKY_MIN_SCALED_EIGENVALUE:
+                    handle.release()
+                    raise _NotPositiveDefinite("numerically singular")
+        else:
+            self._neg = int(ip[22])
+            self._zero = self.n - int(ip[21]) - self._neg
+            if self._zero > 0:
+                raise RuntimeError("Factor is exactly singular (PARDISO: zero pivots)")
         self.factor_nnz = int(ip[17])
         self.factor_memory_mb = max(int(ip[14]), int(ip[15]) + int(ip[16])) / 1024.0
 
@@ -545,7 +577,14 @@ class _PardisoFactorization(Factorization):
         handle, self._h = self._h, None
         A = sp.csc_matrix(A, dtype=float)
         try:
-            new = _PardisoFactorization(A, handle)
+            new = None
+            if handle.mtype == 2 and positive_definite is not False:
+                try:
+                    new = _PardisoFactorization(A, handle, cholesky=True, reproducible=handle.reproducible)
+                except _NotPositiveDefinite:
+                    handle = None
+            if new is None:
+                new = _PardisoFactorization(A, handle, reproducible=True if handle is None else handle.reproducible)
         except _PivotPerturbed:
             new = _SuperLUFactorization(A, symmetric=True)
         except RuntimeError as exc:
@@ -555,19 +594,23 @@ class _PardisoFactorization(Factorization):
         new.seconds = time.perf_counter() - t0
         return new
 
+    def _solve_threads(self, nrhs: int) -> int | None:
+        # a reproducible factor solves a single right-hand side on one thread (its two-thread solve
+        # was no faster); a factor made for fast solves, and every block, on the factor's threads
+        return 1 if self._h.reproducible and nrhs < 4 else None
+
     def solve(self, b):
         if self._h is None:
             raise RuntimeError("this PARDISO factor was handed on to a refactorisation")
         b = np.asarray(b, dtype=float)
-        # a single right-hand side on shared cores: one thread (two only thrash); blocks use both
-        x = self._h.call(33, b, threads=1 if b.ndim == 1 or b.shape[1] < 4 else None)
+        x = self._h.call(33, b, threads=self._solve_threads(1 if b.ndim == 1 else b.shape[1]))
         return np.ascontiguousarray(x)
 
     def solve_columns(self, B):
         if self._h is None:
             raise RuntimeError("this PARDISO factor was handed on to a refactorisation")
         B = np.asarray(B, dtype=float)
-        return self._h.call(33, B, threads=1 if B.ndim == 1 or B.shape[1] < 4 else None)
+        return self._h.call(33, B, threads=self._solve_threads(1 if B.ndim == 1 else B.shape[1]))
 
     def negative_pivot_count(self):
         return self._neg
@@ -575,7 +618,7 @@ class _PardisoFactorization(Factorization):
 
 @progress.phased("factorisation")
 def factorize(A, solver: str = "auto", symmetric: bool = True, check_singular: bool = True,
-              positive_definite: bool | None = None) -> Factorization:
+              positive_definite: bool | None = None, reproducible: bool = True) -> Factorization:
     """Factorise a sparse matrix with the chosen backend.
 
     Parameters
@@ -595,6 +638,15 @@ def factorize(A, solver: str = "auto", symmetric: bool = True, check_singular: b
     positive_definite : bool, optional
         What the caller knows of ``A``: False (indefinite, e.g. a Sturm count above the lowest
         eigenvalue) makes ``"auto"`` skip the Cholesky-only backends; None or True tries them.
+        True also lets ``"pardiso"`` (and ``"auto"`` with ``reproducible=False``) take PARDISO's
+        Cholesky factorisation, with its ``L D L^T`` as the fallback.
+    reproducible : bool
+        False: the factor is for many solves of one right-hand side each (a time integration of a
+        linear system). ``"auto"`` then takes PARDISO's Cholesky factor for a positive definite
+        ``A``, without MKL's conditional reproducibility and solving on both cores: its solves
+        took a quarter of cholespy's time on the tracked hull (docs/performance.md), and their
+        results differ between runs at rounding level, which a stable linear recurrence does not
+        amplify.
 
     Raises
     ------
@@ -605,10 +657,20 @@ def factorize(A, solver: str = "auto", symmetric: bool = True, check_singular: b
     if A.shape[0] != A.shape[1]:
         raise ValueError(f"matrix must be square, got shape {A.shape}")
     names = _candidates(solver, positive_definite) if symmetric else ["superlu"]
+    pardiso_cholesky = (symmetric and positive_definite is True and "pardiso" in available_solvers()
+                        and (solver == "pardiso" or (solver == "auto" and not reproducible)))
     t0 = time.perf_counter()
     try:
         fact = None
-        for name in names[:-1]:  # Cholesky-only backends: give way when A is not positive definite
+        if pardiso_cholesky:
+            try:
+                if not np.all(A.diagonal() > 0.0):
+                    raise _NotPositiveDefinite("non-positive diagonal entry")
+                fact = _PardisoFactorization(A, cholesky=True, reproducible=reproducible,
+                                             check_singular=check_singular)
+            except _NotPositiveDefinite:
+                names = names[-1:]  # not positive definite (or singular): the general backend decides
+        for name in names[:-1] if fact is None else ():  # Cholesky-only backends: give way when A is not positive definite
             try:
                 fact = _CholespyFactorization(A, check_singular)
                 break

@@ -358,3 +358,49 @@ def test_shifted_pencil_factor_per_backend_matches_superlu_and_counts():
             if k or f.name != "cholespy":
                 assert f.negative_pivot_count() == k == dense_negative_count(A), (name, sigma)
             prev = f
+
+
+# ------------------------------------------------------------------ PARDISO's Cholesky factor (fast solves)
+@pytest.mark.parametrize("reproducible", [True, False])
+def test_pardiso_cholesky_of_a_positive_definite_plate_matches_superlu(reproducible):
+    # L^2 + 0.05 I on the 40 x 40 grid: positive definite (closed-form spectrum, biharmonic_plate);
+    # PARDISO's L L^T (solves on the factor's threads when not reproducible) against SuperLU's
+    # solution, single and block right-hand sides; no negative pivot
+    if "pardiso" not in available_solvers():
+        pytest.skip("optional backend pardiso is not installed")
+    A, negatives, gap = biharmonic_plate(40, -0.05)
+    assert negatives == 0
+    f = factorize(A, solver="auto", positive_definite=True, reproducible=reproducible)
+    g = factorize(A, solver="pardiso", positive_definite=True)
+    assert f.name == "pardiso" if not reproducible else f.name in ("cholespy", "pardiso")
+    assert g._h.mtype == 2 and (reproducible or f._h.mtype == 2)
+    ref = factorize(A, solver="superlu")
+    rng = np.random.default_rng(9)
+    b, B = rng.standard_normal(A.shape[0]), rng.standard_normal((A.shape[0], 6))
+    for fact in (f, g):
+        for x, x_ref in ((fact.solve(b), ref.solve(b)), (fact.solve_columns(B), ref.solve(B))):
+            np.testing.assert_allclose(x, x_ref, rtol=0, atol=1e-10 * np.abs(x_ref).max())
+        assert fact.negative_pivot_count() == 0
+
+
+def test_pardiso_cholesky_gives_way_on_indefinite_and_singular_matrices():
+    # declared positive definite but not: the L D L^T decides (count from dense eigvalsh); a
+    # numerically singular one (floating chain + 1e-14 of its diagonal) is named, as with cholespy
+    if "pardiso" not in available_solvers():
+        pytest.skip("optional backend pardiso is not installed")
+    A, negatives, _ = biharmonic_plate(20, 0.05)
+    f = factorize(A, solver="auto", positive_definite=True, reproducible=False, check_singular=False)
+    assert f.negative_pivot_count() == negatives == dense_negative_count(A) > 0
+    K, _ = spring_chain(12, fixed=False, seed=6)
+    S = (K + sp.diags(1e-14 * K.diagonal())).tocsc()
+    with pytest.raises(ModelError, match=r"DOF index \d+"):
+        factorize(S, solver="auto", positive_definite=True, reproducible=False)
+    # refactor of a Cholesky factor: a positive definite shift keeps L L^T, an indefinite one does not
+    K, M = spring_chain(40, seed=7)
+    lam = sla.eigh(K.toarray(), M.toarray(), eigvals_only=True)
+    c = factorize((K - 0.5 * lam[0] * M).tocsc(), solver="pardiso", positive_definite=True)
+    A2 = (K - 0.5 * (lam[4] + lam[5]) * M).tocsc()
+    c2 = c.refactor(A2, positive_definite=None)
+    assert c2.negative_pivot_count() == dense_negative_count(A2) == 5
+    bb = np.arange(40.0)
+    np.testing.assert_allclose(c2.solve(bb), np.linalg.solve(A2.toarray(), bb), rtol=1e-9)

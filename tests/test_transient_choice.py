@@ -1,5 +1,5 @@
 """``method = "auto"`` (transient): takes the exact direct path, says why in one line, and falls back
-to SuperLU when cholespy is absent.
+to SuperLU when PARDISO and cholespy are absent.
 
 Declared cross-check: ``auto`` must give the histories of ``method = "direct"`` (the direct path is
 checked against independent integrators in test_newmark.py); the SuperLU fallback must agree with
@@ -36,8 +36,12 @@ def test_auto_is_the_direct_path_with_its_reason(direct):
     reason = auto.summary["method_reason"]
     assert reason.startswith("method auto: direct Newmark") and "\n" not in reason
     assert "method_reason" not in direct.summary
+    # the linear path's PARDISO solves run on both cores without MKL's reproducibility mode, so two
+    # runs may differ at rounding level (1e-12 of each history's peak: a stable recurrence of ~30
+    # steps, each solve accurate to ~1e-14 relative to its largest entry)
     for name, x in direct.columns.items():
-        np.testing.assert_array_equal(auto.columns[name], x)
+        peak = np.abs(x).max()
+        np.testing.assert_allclose(auto.columns[name], x, rtol=0, atol=1e-12 * peak if peak > 0 else 1e-300)
 
 
 def test_auto_without_cholespy_falls_back_to_superlu(direct, monkeypatch):

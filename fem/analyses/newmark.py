@@ -44,7 +44,9 @@ class FactorisedLinearStep(core.StepSolver):
         K_eff = K + c0 * M if C is None else K + c1 * C + c0 * M
         t0 = _time.perf_counter()
         try:
-            self.lu = factorize(K_eff.tocsr(), solver=solver)
+            # positive definite (positive mass); many single solves of a linear recurrence, which
+            # does not amplify rounding-level differences between runs (linalg.factorize)
+            self.lu = factorize(K_eff.tocsr(), solver=solver, positive_definite=True, reproducible=False)
         except (RuntimeError, ModelError) as exc:
             raise ModelError(f"effective stiffness K + gamma/(beta dt) C + M/(beta dt^2) is singular ({exc})") from exc
         self.factor_seconds = _time.perf_counter() - t0
