@@ -114,8 +114,10 @@ HULL_BUMP = os.path.join(ROOT, "cases", "tracked_hull", "bump_40kmh.toml")
 
 
 def _timed(fn, reps: int):
-    """(CPU ms, wall ms) per call of ``fn(i)`` over ``reps`` calls, after one untimed call."""
-    fn(0)
+    """(CPU ms, wall ms) per call of ``fn(i)`` over ``reps`` calls, after 20 untimed calls (PARDISO's
+    first solves of a factor on two threads are up to twice as slow as the later ones)."""
+    for i in range(20):
+        fn(i)
     c0, w0 = time.process_time(), time.perf_counter()
     for i in range(reps):
         fn(i)
@@ -143,7 +145,7 @@ def _history_error(a: dict, b: dict) -> float:
     return worst
 
 
-def hull(steps: int, reps: int = 30) -> None:
+def hull(steps: int, reps: int = 200) -> None:
     """The tracked-hull bump: solves of K_eff by backend and precision, direct runs, the modal path."""
     import cholespy
     import scipy.sparse.linalg as spla

@@ -605,9 +605,10 @@ class Analysis(Table):
         "path, with the fastest installed factorisation of the effective matrix).",
         None, type_text="string", type_defaults={"modal": "lanczos", "transient": "direct"})
     solver: str = _field(
-        "Sparse factorisation: `\"auto\"` (cholespy for positive definite matrices, PARDISO for indefinite "
-        "ones and Sturm counts when installed, else SuperLU), `\"cholespy\"`, `\"pardiso\"`, `\"superlu\"`, "
-        "`\"cholmod\"`. A backend that is not installed is an error.", "auto", type_text="string")
+        "Sparse factorisation: `\"auto\"` (PARDISO's Cholesky solved on both cores for the linear direct "
+        "Newmark's effective matrix; cholespy for other positive definite matrices; PARDISO for indefinite "
+        "ones and Sturm counts; SuperLU where these are not installed), `\"cholespy\"`, `\"pardiso\"`, "
+        "`\"superlu\"`, `\"cholmod\"`. A backend that is not installed is an error.", "auto", type_text="string")
     shift: float | None = _field("Modal: spectral shift; the modes nearest the shift are found. The small negative "
                                  "default keeps rigid-body modes solvable.", None, units="rad^2/s^2",
                                  default_text="`-1e-9 trace(K) / trace(M)`")

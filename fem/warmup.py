@@ -25,7 +25,7 @@ import time
 import tomllib
 
 #: rough compile time of the kernels a command needs the first time (2-core machine), s
-COMPILE_ESTIMATE_S = {"static": 15, "modal": 15, "transient": 40, "warmup": 90}
+COMPILE_ESTIMATE_S = {"static": 20, "modal": 20, "transient": 40, "warmup": 90}
 
 _notice = {"printed": False, "estimate": 15, "registered": False}
 
@@ -139,4 +139,14 @@ def warmup(quiet: bool = False, size: float = 0.5) -> float:
         iir.srs_peaks([[0.1, 0.2, 0.1]], [[1.0, -1.5, 0.7]], x, 4)
         if not quiet:
             print(f"  {'filters':<34} {time.perf_counter() - t:6.1f} s", flush=True)
+        from .elements.mitc4 import shell_mitc4_resultants, shell_mitc4_stiffness
+
+        # the quad formulations no shipped case uses: each has its own kernel (compiled on first use)
+        t = time.perf_counter()
+        quad = np.array([[[0.0, 0.0, 0.0], [1.0, 0.0, 0.02], [1.0, 1.0, 0.0], [0.0, 1.0, 0.01]]])
+        for formulation in ("mitc4+", "dkq"):
+            shell_mitc4_stiffness(quad, 0.01, 2.1e11, 0.3, formulation=formulation)
+        shell_mitc4_resultants(quad, 0.01, 2.1e11, 0.3, np.zeros((1, 24)), formulation="dkq")
+        if not quiet:
+            print(f"  {'quad formulations':<34} {time.perf_counter() - t:6.1f} s", flush=True)
     return time.perf_counter() - t0

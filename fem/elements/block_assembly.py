@@ -85,43 +85,110 @@ def add_element_blocks(Ke, nn, inv_e, data):
                     blk[i, j] += Ke[6 * a + i, 6 * b + j]
 
 
+@njit(cache=True, inline="always")
+def _colour_chunks(ptr, c, serial):
+    """(first position in ``order``, elements, elements per chunk, chunks) of colour ``c``; the serial
+    colour is one chunk (its elements may share nodes)."""
+    e0 = ptr[c]
+    n = ptr[c + 1] - e0
+    chunk = n if c == serial else ELEMENTS_PER_CHUNK
+    return e0, n, chunk, (n + chunk - 1) // max(chunk, 1)
+
+
+# One compiled kernel per quad formulation family, so that a model compiles (on its first run) only
+# the formulations it uses: a single kernel branching on the code compiled all of them (24 s of
+# the 33 s a first modal run of the hull spent compiling).
 @njit(cache=True, parallel=True)
-def _mitc4_blocks_kernel(R, xl, z, t, E, nu, form, V, mmap, pmap, inverse, order, ptr, serial, data):
+def _mitc4_flat_blocks_kernel(R, xl, z, t, E, nu, form, V, mmap, pmap, inverse, order, ptr, serial, data):
+    """``formulation = "mitc4"`` (code 0) elements of ``order`` into their blocks."""
     for c in range(ptr.shape[0] - 1):
-        e0 = ptr[c]
-        n = ptr[c + 1] - e0
-        chunk = n if c == serial else ELEMENTS_PER_CHUNK
-        nchunk = (n + chunk - 1) // chunk
+        e0, n, chunk, nchunk = _colour_chunks(ptr, c, serial)
         for ic in prange(nchunk):
             work = mitc4_work_arrays(mmap, pmap)
+            Kf = np.empty((24, 24))
+            Ke = np.empty((24, 24))
+            for i in range(e0 + ic * chunk, e0 + min(n, (ic + 1) * chunk)):
+                e = order[i]
+                mitc4_flat_stiffness(xl[e], t[e], E[e], nu[e], Kf, work)
+                rigid_link_and_rotate(Kf, z[e], R[e], 4, Ke)
+                add_element_blocks(Ke, 4, inverse[e], data)
+
+
+@njit(cache=True, parallel=True)
+def _mitc4_plus_blocks_kernel(R, xl, z, t, E, nu, form, V, mmap, pmap, inverse, order, ptr, serial, data):
+    """``formulation = "mitc4+"`` (code 1) elements of ``order`` into their blocks."""
+    for c in range(ptr.shape[0] - 1):
+        e0, n, chunk, nchunk = _colour_chunks(ptr, c, serial)
+        for ic in prange(nchunk):
             plus = mitc4_plus_work_arrays()
-            dwork = dkq_work_arrays()
             Kf = np.empty((24, 24))
             Ke = np.empty((24, 24))
             zl = np.empty(4)
             Vl = np.empty((4, 3))
             for i in range(e0 + ic * chunk, e0 + min(n, (ic + 1) * chunk)):
                 e = order[i]
-                if form[e] == 1:
-                    local_directors(R[e], V, e, Vl)
-                    mitc4_plus_stiffness(xl[e], z[e], Vl, t[e], E[e], nu[e], Kf, zl, plus)
-                    rigid_link_and_rotate(Kf, zl, R[e], 4, Ke)
-                elif form[e] >= 2:
-                    dkq_flat_stiffness(xl[e], t[e], E[e], nu[e], form[e] == 3, Kf, work, dwork)
-                    rigid_link_and_rotate(Kf, z[e], R[e], 4, Ke)
-                else:
-                    mitc4_flat_stiffness(xl[e], t[e], E[e], nu[e], Kf, work)
-                    rigid_link_and_rotate(Kf, z[e], R[e], 4, Ke)
+                local_directors(R[e], V, e, Vl)
+                mitc4_plus_stiffness(xl[e], z[e], Vl, t[e], E[e], nu[e], Kf, zl, plus)
+                rigid_link_and_rotate(Kf, zl, R[e], 4, Ke)
                 add_element_blocks(Ke, 4, inverse[e], data)
+
+
+@njit(cache=True, parallel=True)
+def _dkq_blocks_kernel(R, xl, z, t, E, nu, form, V, mmap, pmap, inverse, order, ptr, serial, data):
+    """``formulation = "dkq"`` / ``"dkmq"`` (codes 2, 3) elements of ``order`` into their blocks."""
+    for c in range(ptr.shape[0] - 1):
+        e0, n, chunk, nchunk = _colour_chunks(ptr, c, serial)
+        for ic in prange(nchunk):
+            work = mitc4_work_arrays(mmap, pmap)
+            dwork = dkq_work_arrays()
+            Kf = np.empty((24, 24))
+            Ke = np.empty((24, 24))
+            for i in range(e0 + ic * chunk, e0 + min(n, (ic + 1) * chunk)):
+                e = order[i]
+                dkq_flat_stiffness(xl[e], t[e], E[e], nu[e], form[e] == 3, Kf, work, dwork)
+                rigid_link_and_rotate(Kf, z[e], R[e], 4, Ke)
+                add_element_blocks(Ke, 4, inverse[e], data)
+
+
+#: the block kernel of each quad formulation code (:data:`hullvib.elements.mitc4.FORMULATIONS`)
+QUAD_BLOCK_KERNELS = (_mitc4_flat_blocks_kernel, _mitc4_plus_blocks_kernel, _dkq_blocks_kernel, _dkq_blocks_kernel)
+
+
+def _quad_blocks_by_formulation(R, xl, z, t, E, nu, form, V, mmap, pmap, inverse, order, ptr, serial, data):
+    """Each formulation's elements through its own kernel, in the colouring given (a colour's
+    elements of one formulation are a subset of the colour, so they still share no node)."""
+    kernels = {}
+    for code in np.unique(form):
+        kernels.setdefault(QUAD_BLOCK_KERNELS[int(code)], []).append(int(code))
+    if len(kernels) == 1:
+        next(iter(kernels))(R, xl, z, t, E, nu, form, V, mmap, pmap, inverse, order, ptr, serial, data)
+        return
+    colour_of = np.repeat(np.arange(ptr.size - 1), np.diff(ptr))
+    for kernel, codes in kernels.items():
+        mask = np.isin(form[order], codes)
+        sub_ptr = np.zeros_like(ptr)
+        np.cumsum(np.bincount(colour_of[mask], minlength=ptr.size - 1), out=sub_ptr[1:])
+        kernel(R, xl, z, t, E, nu, form, V, mmap, pmap, inverse, np.ascontiguousarray(order[mask]), sub_ptr,
+               serial, data)
+
+
+def quad_element_matrices(R, xl, z, t, E, nu, form, V, mmap, pmap, out):
+    """(ne, 24, 24) element stiffness matrices in ``out`` through the block kernels: each element adds
+    into 16 blocks of its own (nothing shared, one colour), which are then laid out as matrices, so
+    the stiffness-array path and the fused assembly compile and run the same code."""
+    ne = xl.shape[0]
+    inverse = np.arange(ne * 16, dtype=np.int64).reshape(ne, 4, 4)
+    data = np.zeros((ne * 16, 6, 6))
+    order = np.arange(ne, dtype=np.int64)
+    _quad_blocks_by_formulation(R, xl, z, t, E, nu, form, V, mmap, pmap, inverse, order,
+                                np.array([0, ne], dtype=np.int64), -1, data)
+    out[:] = data.reshape(ne, 4, 4, 6, 6).transpose(0, 1, 3, 2, 4).reshape(ne, 24, 24)
 
 
 @njit(cache=True, parallel=True)
 def _tria3_blocks_kernel(R, xl, z, t, E, nu, form, V, mmap, pmap, inverse, order, ptr, serial, data):
     for c in range(ptr.shape[0] - 1):
-        e0 = ptr[c]
-        n = ptr[c + 1] - e0
-        chunk = n if c == serial else ELEMENTS_PER_CHUNK
-        nchunk = (n + chunk - 1) // chunk
+        e0, n, chunk, nchunk = _colour_chunks(ptr, c, serial)
         for ic in prange(nchunk):
             work = tria3_work_arrays()
             Kf = np.empty((18, 18))
@@ -171,7 +238,7 @@ def shell_mitc4_assemble_blocks(xyz, thickness, E, nu, offset, inverse, data, fo
         Block values, modified in place (``data[inverse[e, a, b]] += K_e[6a:6a+6, 6b:6b+6]``).
     formulation, directors : as for :func:`hullvib.elements.mitc4.shell_mitc4_stiffness`.
     """
-    _assemble_shell_blocks(4, _mitc4_blocks_kernel, xyz, thickness, E, nu, offset, inverse, data, formulation,
+    _assemble_shell_blocks(4, _quad_blocks_by_formulation, xyz, thickness, E, nu, offset, inverse, data, formulation,
                            directors)
 
 

@@ -38,7 +38,7 @@ straight into the 6x6 node blocks of a global pattern (no (ne, 24, 24) array).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from hullvib.errors import InputError
 from hullvib.elements.flat_shell import (DRILL_PENALTY_RATIO, ELEMENTS_PER_CHUNK, discrete_kirchhoff_curvatures,
@@ -875,30 +875,6 @@ def shell_nodal_directors(points, conn, crease_angle: float = 30.0) -> np.ndarra
     return out
 
 
-@njit(cache=True, parallel=True)
-def _mitc4_stiffness_kernel(R, xl, z, t, E, nu, form, V, mmap, pmap, out):
-    ne = xl.shape[0]
-    nchunk = (ne + ELEMENTS_PER_CHUNK - 1) // ELEMENTS_PER_CHUNK
-    for ic in prange(nchunk):
-        work = mitc4_work_arrays(mmap, pmap)
-        plus = mitc4_plus_work_arrays()
-        dwork = dkq_work_arrays()
-        Kf = np.empty((24, 24))
-        zl = np.empty(4)
-        Vl = np.empty((4, 3))
-        for e in range(ic * ELEMENTS_PER_CHUNK, min(ne, (ic + 1) * ELEMENTS_PER_CHUNK)):
-            if form[e] == 1:
-                local_directors(R[e], V, e, Vl)
-                mitc4_plus_stiffness(xl[e], z[e], Vl, t[e], E[e], nu[e], Kf, zl, plus)
-                rigid_link_and_rotate(Kf, zl, R[e], 4, out[e])
-            elif form[e] >= 2:
-                dkq_flat_stiffness(xl[e], t[e], E[e], nu[e], form[e] == 3, Kf, work, dwork)
-                rigid_link_and_rotate(Kf, z[e], R[e], 4, out[e])
-            else:
-                mitc4_flat_stiffness(xl[e], t[e], E[e], nu[e], Kf, work)
-                rigid_link_and_rotate(Kf, z[e], R[e], 4, out[e])
-
-
 @njit(cache=True)
 def _mitc4_resultant_kernel(R, xl, z, t, E, nu, form, V, u, mmap, pmap, Nout, Mout, Qout):
     ne = xl.shape[0]
@@ -1060,7 +1036,7 @@ def shell_mitc4_stiffness(xyz, thickness, E, nu, offset=None, formulation=None, 
     """
     ne = np.shape(xyz)[0] if np.ndim(xyz) == 3 else 0
     return flat_shell_stiffness(xyz, 4, thickness, E, nu, offset,
-                                _with_formulation(_mitc4_stiffness_kernel, formulation_codes(formulation, ne),
+                                _with_formulation(_quad_element_matrices, formulation_codes(formulation, ne),
                                                   checked_directors(directors, ne)))
 
 
@@ -1114,6 +1090,14 @@ def checked_directors(directors, ne: int) -> np.ndarray:
     if V.shape != (ne, 4, 3) or not np.all(np.isfinite(V)) or np.any(np.linalg.norm(V, axis=2) == 0.0):
         raise InputError(f"directors must be finite non-zero vectors of shape ({ne}, 4, 3)", key="directors")
     return V
+
+
+def _quad_element_matrices(*args):
+    """The element matrices from the fused assembly's per-formulation kernels
+    (:func:`hullvib.elements.block_assembly.quad_element_matrices`): one compiled code path."""
+    from .block_assembly import quad_element_matrices
+
+    return quad_element_matrices(*args)
 
 
 def _with_formulation(kernel, form, V):
