@@ -405,7 +405,9 @@ class _MKLPardiso:
         self.iparm = np.zeros(64, dtype=np.int32)
         ip = self.iparm
         ip[0] = 1       # iparm(1): use the values below, not the defaults (else all others are ignored)
-        ip[1] = 2       # iparm(2): METIS nested-dissection ordering
+        ip[1] = 3       # iparm(2): METIS nested dissection, its parallel (OpenMP) version: the same
+                        # ordering as the serial one (iparm(2) = 2) on the 146k-DOF hull, 1.0 s
+                        # instead of 1.4-1.55 s of analysis
         ip[7] = 0       # iparm(8): iterative refinement only when pivots were perturbed
         ip[9] = 8       # iparm(10): pivot perturbation 1e-8 (then reported in iparm(14))
         ip[10] = 0      # iparm(11): no scaling
@@ -644,7 +646,7 @@ def factorize(A, solver: str = "auto", symmetric: bool = True, check_singular: b
         False: the factor is for many solves of one right-hand side each (a time integration of a
         linear system). ``"auto"`` then takes PARDISO's Cholesky factor for a positive definite
         ``A``, without MKL's conditional reproducibility and solving on both cores: its solves
-        took a quarter of cholespy's time on the tracked hull (docs/performance.md), and their
+        took a quarter to three quarters of cholespy's time on the tracked hull (docs/performance.md), and their
         results differ between runs at rounding level, which a stable linear recurrence does not
         amplify.
 

@@ -92,6 +92,29 @@ def assert_eigen_residuals(K, M, w, phi, tol):
     np.testing.assert_array_less(np.linalg.norm(R, axis=0), tol * np.linalg.norm(K @ phi, axis=0))
 
 
+def assert_lanczos_backward_errors(K, M, w, phi, shifts, tol=1e-10):
+    """Normwise backward error of every pair from block Lanczos at tolerance ``tol``, against its bound.
+
+    eta_i = ||K y - w_i M y|| / ((||K|| + w_i ||M||) ||y||) (2-norms; Higham & Higham, SIAM J. Matrix
+    Anal. Appl. 20 (1998) 493-512). A Ritz pair of Op = (K - sigma M)^-1 M converged at
+    ||r||_M <= tol |theta|, r = Op y - theta y, w = sigma + 1/theta, has K y - w M y = -(w - sigma)
+    (K - sigma M) r, so with y M-normalised (||y|| >= 1/sqrt(m_max), ||r|| <= ||r||_M / sqrt(m_min))
+    eta <= tol sqrt(kappa(M)) (||K|| + |sigma| ||M||) / (||K|| + w ||M||). The final Rayleigh-Ritz
+    mixes at most q converged vectors (factor sqrt(q)); rounding in forming the residual adds ~1e-15.
+    M is diagonal here, so its norm and condition are read off the diagonal.
+    """
+    import scipy.sparse.linalg as spla
+
+    m = M.diagonal()
+    assert (M - sp.diags(m)).count_nonzero() == 0
+    nK = float(spla.eigsh(K, k=1, which="LA", return_eigenvectors=False)[0])
+    nM, kappa = m.max(), m.max() / m.min()
+    sigma = max(abs(s) for s in shifts)
+    eta = np.linalg.norm(K @ phi - (M @ phi) * w, axis=0) / ((nK + w * nM) * np.linalg.norm(phi, axis=0))
+    bound = np.sqrt(phi.shape[1]) * tol * np.sqrt(kappa) * (nK + sigma * nM) / (nK + w * nM) + 1e-14
+    np.testing.assert_array_less(eta, bound)
+
+
 def free_bushing_structure(nn=10, seed=3):
     """Free-free 3-D structure of 6-DOF nodes joined by 6-DOF bushings (6 rigid-body roots).
 
@@ -299,7 +322,7 @@ def test_lanczos_matches_lapack_banded_with_own_sturm_count(solver):
     w, phi, info = eigen_lanczos(K, M, 25, solver=solver, precise=True)
     np.testing.assert_allclose(w, ref, rtol=1e-11)
     np.testing.assert_allclose(phi.T @ (M @ phi), np.eye(25), atol=1e-12)
-    assert_eigen_residuals(K, M, w, phi, 1e-8)
+    assert_lanczos_backward_errors(K, M, w, phi, info["shifts"])
     sc = info["sturm_check"]
     assert set(sc) >= {"sigma_hz", "count_below", "reported", "ok", "message"}
     assert info["factorizations"] == 2 and len(info["shifts"]) == 2
@@ -318,7 +341,7 @@ def test_lanczos_without_sturm_count_matches_lapack_banded():
     w, phi, info = eigen_lanczos(K, M, 25, precise=True, sturm=False)
     np.testing.assert_allclose(w, ref, rtol=1e-11)
     np.testing.assert_allclose(phi.T @ (M @ phi), np.eye(25), atol=1e-12)
-    assert_eigen_residuals(K, M, w, phi, 1e-8)
+    assert_lanczos_backward_errors(K, M, w, phi, info["shifts"])
     assert info["sturm_check"] is None and info["factorizations"] == 1 and len(info["shifts"]) == 1
 
 
@@ -361,7 +384,7 @@ def test_lanczos_from_a_factor_the_caller_has():
     fact = factorize(K)
     w, phi, info = eigen_lanczos(K, M, 25, shift=0.0, precise=True, sturm=False, factor=fact)
     np.testing.assert_allclose(w, ref, rtol=1e-11)
-    assert_eigen_residuals(K, M, w, phi, 1e-8)
+    assert_lanczos_backward_errors(K, M, w, phi, info["shifts"])
     b = np.ones(K.shape[0])
     np.testing.assert_allclose(K @ fact.solve(b), b, rtol=0, atol=1e-9 * np.abs(b).max())
     with pytest.raises(ValueError):

@@ -7,8 +7,9 @@ figures in docs/performance.md) and what follows from it:
   ``K_eff = K + gamma/(beta dt) C + M/(beta dt^2)``. ``K_eff`` is positive definite (positive
   lumped mass), so a Cholesky factor applies. PARDISO's (METIS ordering), solved on both cores
   without MKL's reproducibility mode, took 0.8-1.1 ms a solve against 3.2 ms for CHOLMOD's
-  supernodal one (cholespy) and 4.3 ms for SuperLU (symmetric mode, minimum-degree ordering);
-  all give the same histories to round-off. The linear path takes PARDISO when it is installed,
+  supernodal one (cholespy) and 4.3 ms for SuperLU (symmetric mode, minimum-degree ordering),
+  and 1000 steps integrated in 0.43-0.52 of cholespy's time; all give the same histories to
+  round-off. The linear path takes PARDISO when it is installed,
   then cholespy, then SuperLU. The nonlinear path keeps a reproducible factor (cholespy first):
   lift-offs amplify rounding-level differences between runs.
 * A single-precision Cholesky factor solves no faster here (the supernodal solve is not limited
