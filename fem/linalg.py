@@ -45,6 +45,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from numba import njit, prange
 
 from hullvib import progress
 from hullvib.errors import ModelError
@@ -759,6 +760,34 @@ def find_singular_dofs(A, pivot_ratio: float = _SINGULAR_PIVOT_RATIO) -> np.ndar
     return np.sort(np.flatnonzero(ratios < pivot_ratio)).astype(np.int64)
 
 
+@njit(cache=True, parallel=True)
+def _csr_times_rows(indptr, indices, data, X, out):
+    """out = A X for CSR ``A`` and a C-contiguous block ``X`` (n, k), rows of ``out`` in parallel."""
+    k = out.shape[1]
+    for i in prange(out.shape[0]):
+        for j in range(k):
+            out[i, j] = 0.0
+        for p in range(indptr[i], indptr[i + 1]):
+            c = indices[p]
+            v = data[p]
+            for j in range(k):
+                out[i, j] += v * X[c, j]
+
+
+def csr_times_block(A, X) -> np.ndarray:
+    """``A @ X`` for a sparse ``A`` and a block of vectors ``X`` (n, k), column-major result.
+
+    For a CSR ``A`` and ``k > 1`` the rows are computed on all cores (scipy's product runs on
+    one); each entry sums in the order of scipy's (row by row, the row's entries in storage order).
+    """
+    if not (sp.issparse(A) and A.format == "csr") or np.ndim(X) != 2 or X.shape[1] < 2:
+        return np.asfortranarray(A @ X)
+    Xc = np.ascontiguousarray(X, dtype=float)
+    out = np.empty((A.shape[0], Xc.shape[1]))
+    _csr_times_rows(A.indptr, A.indices, np.asarray(A.data, dtype=float), Xc, out)
+    return np.asfortranarray(out)
+
+
 class ShiftedPencil:
     """``K - sigma M`` for many shifts sigma on one sparsity pattern.
 
@@ -872,6 +901,7 @@ __all__ = [
     "Factorization",
     "ShiftedPencil",
     "available_solvers",
+    "csr_times_block",
     "factorize",
     "factorize_shifted",
     "find_singular_dofs",

@@ -404,3 +404,18 @@ def test_pardiso_cholesky_gives_way_on_indefinite_and_singular_matrices():
     assert c2.negative_pivot_count() == dense_negative_count(A2) == 5
     bb = np.arange(40.0)
     np.testing.assert_allclose(c2.solve(bb), np.linalg.solve(A2.toarray(), bb), rtol=1e-9)
+
+
+def test_csr_times_block_matches_scipy_and_dense():
+    # the compiled parallel product against scipy's (same summation order: equal to the bit) and a
+    # dense product (1e-14 of the entries' scale); non-CSR inputs and single vectors take scipy's path
+    from hullvib.linalg import csr_times_block
+
+    A = random_symmetric(300, 0.05, 3).tocsr()
+    X = np.asfortranarray(np.random.default_rng(2).standard_normal((300, 7)))
+    Y = csr_times_block(A, X)
+    assert Y.flags.f_contiguous and Y.shape == (300, 7)
+    np.testing.assert_array_equal(Y, A @ X)
+    np.testing.assert_allclose(Y, A.toarray() @ X, rtol=0, atol=1e-14 * (abs(A).toarray() @ abs(X)).max())
+    np.testing.assert_array_equal(csr_times_block(A.tocsc(), X), A @ X)
+    np.testing.assert_array_equal(csr_times_block(A, X[:, :1]), A @ X[:, :1])

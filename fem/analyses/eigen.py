@@ -34,8 +34,8 @@ import scipy.sparse.linalg as spla
 from threadpoolctl import threadpool_limits
 
 from hullvib.errors import ModelError
-from hullvib.linalg import (POSITIVE_DEFINITE_ONLY, ShiftedPencil, available_solvers, factorize, factorize_shifted,
-                            negative_eigenvalue_count)
+from hullvib.linalg import (POSITIVE_DEFINITE_ONLY, ShiftedPencil, available_solvers, csr_times_block, factorize,
+                            factorize_shifted, negative_eigenvalue_count)
 
 log = logging.getLogger(__name__)
 
@@ -678,8 +678,8 @@ class _LanczosRun:
         Mlocked = None
         if nl:
             self.Q[:, :nl] = locked
-            Mlocked = M @ locked
-        Q0, MQ0 = _m_orthonormalise(V0, M @ V0, M, b, rng, locked, Mlocked)
+            Mlocked = csr_times_block(M, locked)
+        Q0, MQ0 = _m_orthonormalise(V0, csr_times_block(M, V0), M, b, rng, locked, Mlocked)
         del Mlocked
         self.Q[:, nl:nl + b] = Q0
         self.MQj = np.asfortranarray(MQ0)    # M times the newest block
@@ -716,17 +716,17 @@ class _LanczosRun:
         W = _gemm_update(W, self.Q[:, j0:top], A)
         if m:
             W = _gemm_update(W, self.Q[:, j0 - b:j0], self.R.T)
-        MW = _as_columns(M @ W)
+        MW = csr_times_block(M, W)
         G0 = W.T @ MW
         W, H = self._reorthogonalise(W, MW, top)
         # Gram matrix after the pass, W^T M W - H^T H (Q M-orthonormal): a column that lost more than
         # half its M-norm squared (0.7 of the norm) gets a second pass ("twice is enough")
         G1 = G0 - H.T @ H
         if np.any(np.diag(G1) < 0.49 * np.diag(G0)):
-            MW = _as_columns(M @ W)
+            MW = csr_times_block(M, W)
             W, H2 = self._reorthogonalise(W, MW, top)
             H += H2
-        MW = _as_columns(M @ W)
+        MW = csr_times_block(M, W)
         # the block column of T (the locked rows are dropped: Op is deflated against them)
         Hl = H[nl:, :]
         Hl[m:m + b] += A
@@ -737,7 +737,7 @@ class _LanczosRun:
         qr = _cholesky_qr(W, MW)
         if qr is None:
             Qb = self.Q[:, :top]
-            Qn, MQn = _m_orthonormalise(W, MW, M, b, self.rng, Qb, M @ Qb)
+            Qn, MQn = _m_orthonormalise(W, MW, M, b, self.rng, Qb, csr_times_block(M, Qb))
             self.R = MQn.T @ W
         else:
             Qn, MQn, self.R = qr             # Op Q_j = ... + Q_(j+1) R
