@@ -761,31 +761,46 @@ def find_singular_dofs(A, pivot_ratio: float = _SINGULAR_PIVOT_RATIO) -> np.ndar
 
 
 @njit(cache=True, parallel=True)
-def _csr_times_rows(indptr, indices, data, X, out):
-    """out = A X for CSR ``A`` and a C-contiguous block ``X`` (n, k), rows of ``out`` in parallel."""
+def _csr_times_rows(indptr, indices, data, X, bounds, out):
+    """out = A X for CSR ``A`` and column-major blocks ``X``, ``out`` (n, k); the row ranges
+    ``bounds[c]:bounds[c + 1]`` (balanced by their non-zeros) in parallel."""
     k = out.shape[1]
-    for i in prange(out.shape[0]):
-        for j in range(k):
-            out[i, j] = 0.0
-        for p in range(indptr[i], indptr[i + 1]):
-            c = indices[p]
-            v = data[p]
+    for c in prange(bounds.shape[0] - 1):
+        acc = np.empty(k)
+        for i in range(bounds[c], bounds[c + 1]):
+            acc[:] = 0.0
+            for p in range(indptr[i], indptr[i + 1]):
+                col = indices[p]
+                v = data[p]
+                for j in range(k):
+                    acc[j] += v * X[col, j]
             for j in range(k):
-                out[i, j] += v * X[c, j]
+                out[i, j] = acc[j]
+
+
+#: row ranges per thread in :func:`csr_times_block` (equal shares of the non-zeros)
+_ROW_RANGES_PER_THREAD = 8
 
 
 def csr_times_block(A, X) -> np.ndarray:
     """``A @ X`` for a sparse ``A`` and a block of vectors ``X`` (n, k), column-major result.
 
-    For a CSR ``A`` and ``k > 1`` the rows are computed on all cores (scipy's product runs on
-    one); each entry sums in the order of scipy's (row by row, the row's entries in storage order).
+    For a CSR ``A`` and ``k > 1`` row ranges holding equal shares of the non-zeros are computed on
+    all cores (scipy's product runs on one; the distributed masses of a hull put most of ``M``'s
+    non-zeros in a few thousand rows, so equal row counts would leave one core with nearly all the
+    work). Each entry sums in the order of scipy's (the row's entries in storage order).
     """
     if not (sp.issparse(A) and A.format == "csr") or np.ndim(X) != 2 or X.shape[1] < 2:
         return np.asfortranarray(A @ X)
-    Xc = np.ascontiguousarray(X, dtype=float)
-    out = np.empty((A.shape[0], Xc.shape[1]))
-    _csr_times_rows(A.indptr, A.indices, np.asarray(A.data, dtype=float), Xc, out)
-    return np.asfortranarray(out)
+    import numba
+
+    Xc = np.asfortranarray(X, dtype=float)
+    out = np.empty((A.shape[0], Xc.shape[1]), order="F")
+    nranges = _ROW_RANGES_PER_THREAD * numba.get_num_threads()
+    bounds = np.searchsorted(A.indptr, np.linspace(0, A.indptr[-1], nranges + 1)).astype(np.int64)
+    bounds[0], bounds[-1] = 0, A.shape[0]
+    _csr_times_rows(A.indptr, A.indices, np.asarray(A.data, dtype=float), Xc, np.maximum.accumulate(bounds), out)
+    return out
 
 
 class ShiftedPencil:
