@@ -839,8 +839,10 @@ def factorize_shifted(pencil: ShiftedPencil, sigma: float, solver: str = "auto",
     """Factorisation of ``K - sigma M`` from a :class:`ShiftedPencil`, without singularity check.
 
     PARDISO takes the pencil's upper triangle directly and reuses the ordering and symbolic analysis
-    of ``previous`` (a PARDISO factor of the same pencil, whose memory passes to the new factor);
-    the other backends get the assembled matrix through :func:`factorize`.
+    of ``previous`` (a PARDISO factor of the same pencil and kind, whose memory passes to the new
+    factor; a Cholesky factor handed on to an ``L D L^T`` keeps only its METIS ordering); with
+    ``positive_definite=True`` it tries its Cholesky factorisation first. The other backends get
+    the assembled matrix through :func:`factorize`.
 
     Raises
     ------
@@ -854,7 +856,16 @@ def factorize_shifted(pencil: ShiftedPencil, sigma: float, solver: str = "auto",
     if isinstance(previous, _PardisoFactorization):
         handle, previous._h = previous._h, None
     try:
-        fact = _PardisoFactorization(None, handle, upper=pencil.upper(sigma))
+        fact = None
+        if positive_definite is True:
+            # PARDISO's Cholesky: on the 146k-DOF hull its factor took 0.35 s less than the L D L^T and its
+            # block solves 15-25 % less (docs/performance.md); not positive definite: the L D L^T decides
+            try:
+                fact = _PardisoFactorization(None, handle, upper=pencil.upper(sigma), cholesky=True)
+            except _NotPositiveDefinite:
+                handle = None
+        if fact is None:
+            fact = _PardisoFactorization(None, handle, upper=pencil.upper(sigma))
     except _PivotPerturbed:
         fact = _SuperLUFactorization(pencil.full(sigma), symmetric=True)
     except RuntimeError as exc:
