@@ -39,6 +39,7 @@ import collections
 import ctypes
 import hashlib
 import functools
+import os
 import time
 
 import numpy as np
@@ -781,6 +782,17 @@ def _csr_times_rows(indptr, indices, data, X, bounds, out):
 #: row ranges per thread in :func:`csr_times_block` (equal shares of the non-zeros)
 _ROW_RANGES_PER_THREAD = 8
 
+#: True in a process forked from this one (:mod:`hullvib.side_process`): numba's OpenMP layer (GNU
+#: OpenMP) aborts a forked child that uses it after the parent did, so the child multiplies serially
+_forked_child = [False]
+
+
+def _mark_forked_child() -> None:
+    _forked_child[0] = True
+
+
+os.register_at_fork(after_in_child=_mark_forked_child)
+
 
 def csr_times_block(A, X) -> np.ndarray:
     """``A @ X`` for a sparse ``A`` and a block of vectors ``X`` (n, k), column-major result.
@@ -790,7 +802,7 @@ def csr_times_block(A, X) -> np.ndarray:
     non-zeros in a few thousand rows, so equal row counts would leave one core with nearly all the
     work). Each entry sums in the order of scipy's (the row's entries in storage order).
     """
-    if not (sp.issparse(A) and A.format == "csr") or np.ndim(X) != 2 or X.shape[1] < 2:
+    if not (sp.issparse(A) and A.format == "csr") or np.ndim(X) != 2 or X.shape[1] < 2 or _forked_child[0]:
         return np.asfortranarray(A @ X)
     import numba
 
