@@ -419,3 +419,19 @@ def test_csr_times_block_matches_scipy_and_dense():
     np.testing.assert_allclose(Y, A.toarray() @ X, rtol=0, atol=1e-14 * (abs(A).toarray() @ abs(X)).max())
     np.testing.assert_array_equal(csr_times_block(A.tocsc(), X), A @ X)
     np.testing.assert_array_equal(csr_times_block(A, X[:, :1]), A @ X[:, :1])
+
+
+def test_csr_times_block_in_a_forked_child():
+    # a child forked after the parent ran the parallel product (numba's GNU OpenMP layer aborts such
+    # a child if it uses OpenMP again) still multiplies, serially, to scipy's result
+    import multiprocessing
+
+    from hullvib.linalg import csr_times_block
+
+    A = random_symmetric(200, 0.05, 4).tocsr()
+    X = np.asfortranarray(np.random.default_rng(5).standard_normal((200, 4)))
+    csr_times_block(A, X)
+    ctx = multiprocessing.get_context("fork")
+    with ctx.Pool(1) as pool:
+        Y = pool.apply_async(csr_times_block, (A, X)).get(timeout=60)
+    np.testing.assert_array_equal(Y, A @ X)
