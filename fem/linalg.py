@@ -46,7 +46,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from numba import njit, prange
+from numba import get_num_threads, njit, prange
 
 from hullvib import progress
 from hullvib.errors import ModelError
@@ -581,14 +581,11 @@ class _PardisoFactorization(Factorization):
         handle, self._h = self._h, None
         A = sp.csc_matrix(A, dtype=float)
         try:
-            new = None
-            if handle.mtype == 2 and positive_definite is not False:
-                try:
-                    new = _PardisoFactorization(A, handle, cholesky=True, reproducible=handle.reproducible)
-                except _NotPositiveDefinite:
-                    handle = None
+            tried = handle.mtype == 2 and positive_definite is not False
+            new = _pardiso_cholesky(A, handle, reproducible=handle.reproducible) if tried else None
             if new is None:
-                new = _PardisoFactorization(A, handle, reproducible=True if handle is None else handle.reproducible)
+                new = _PardisoFactorization(A, None if tried else handle,
+                                            reproducible=True if tried else handle.reproducible)
         except _PivotPerturbed:
             new = _SuperLUFactorization(A, symmetric=True)
         except RuntimeError as exc:
@@ -618,6 +615,22 @@ class _PardisoFactorization(Factorization):
 
     def negative_pivot_count(self):
         return self._neg
+
+
+def _pardiso_cholesky(A, handle: "_MKLPardiso | None" = None, upper: sp.csr_matrix | None = None,
+                      reproducible: bool = True, check_singular: bool = False) -> "_PardisoFactorization | None":
+    """PARDISO's ``L L^T`` of ``A`` (or of its upper triangle ``upper``), or None when ``A`` is not
+    positive definite (or, with ``check_singular``, numerically singular); ``handle`` (reused when
+    it fits) is released in that case, so the caller's ``L D L^T`` starts a new one."""
+    if not np.all((A if upper is None else upper).diagonal() > 0.0):
+        if handle is not None:
+            handle.release()
+        return None
+    try:
+        return _PardisoFactorization(A, handle, upper, cholesky=True, reproducible=reproducible,
+                                     check_singular=check_singular)
+    except _NotPositiveDefinite:
+        return None
 
 
 @progress.phased("factorisation")
@@ -667,12 +680,8 @@ def factorize(A, solver: str = "auto", symmetric: bool = True, check_singular: b
     try:
         fact = None
         if pardiso_cholesky:
-            try:
-                if not np.all(A.diagonal() > 0.0):
-                    raise _NotPositiveDefinite("non-positive diagonal entry")
-                fact = _PardisoFactorization(A, cholesky=True, reproducible=reproducible,
-                                             check_singular=check_singular)
-            except _NotPositiveDefinite:
+            fact = _pardiso_cholesky(A, reproducible=reproducible, check_singular=check_singular)
+            if fact is None:
                 names = names[-1:]  # not positive definite (or singular): the general backend decides
         for name in names[:-1] if fact is None else ():  # Cholesky-only backends: give way when A is not positive definite
             try:
@@ -804,14 +813,13 @@ def csr_times_block(A, X) -> np.ndarray:
     """
     if not (sp.issparse(A) and A.format == "csr") or np.ndim(X) != 2 or X.shape[1] < 2 or _forked_child[0]:
         return np.asfortranarray(A @ X)
-    import numba
-
     Xc = np.asfortranarray(X, dtype=float)
     out = np.empty((A.shape[0], Xc.shape[1]), order="F")
-    nranges = _ROW_RANGES_PER_THREAD * numba.get_num_threads()
+    nranges = _ROW_RANGES_PER_THREAD * get_num_threads()
+    # first rows of equal shares of the non-zeros (non-decreasing, from 0 to n)
     bounds = np.searchsorted(A.indptr, np.linspace(0, A.indptr[-1], nranges + 1)).astype(np.int64)
     bounds[0], bounds[-1] = 0, A.shape[0]
-    _csr_times_rows(A.indptr, A.indices, np.asarray(A.data, dtype=float), Xc, np.maximum.accumulate(bounds), out)
+    _csr_times_rows(A.indptr, A.indices, np.asarray(A.data, dtype=float), Xc, bounds, out)
     return out
 
 
@@ -868,16 +876,12 @@ def factorize_shifted(pencil: ShiftedPencil, sigma: float, solver: str = "auto",
     if isinstance(previous, _PardisoFactorization):
         handle, previous._h = previous._h, None
     try:
-        fact = None
-        if positive_definite is True:
-            # PARDISO's Cholesky: on the 146k-DOF hull its factor took 0.35 s less than the L D L^T and its
-            # block solves 15-25 % less (docs/performance.md); not positive definite: the L D L^T decides
-            try:
-                fact = _PardisoFactorization(None, handle, upper=pencil.upper(sigma), cholesky=True)
-            except _NotPositiveDefinite:
-                handle = None
+        upper = pencil.upper(sigma)
+        # PARDISO's Cholesky: on the 146k-DOF hull its factor took 0.35 s less than the L D L^T and its
+        # block solves 15-25 % less (docs/performance.md); not positive definite: the L D L^T decides
+        fact = _pardiso_cholesky(None, handle, upper) if positive_definite is True else None
         if fact is None:
-            fact = _PardisoFactorization(None, handle, upper=pencil.upper(sigma))
+            fact = _PardisoFactorization(None, None if positive_definite is True else handle, upper=upper)
     except _PivotPerturbed:
         fact = _SuperLUFactorization(pencil.full(sigma), symmetric=True)
     except RuntimeError as exc:
