@@ -65,6 +65,11 @@ def distributing_link_rows(points: np.ndarray, reference: int, nodes: np.ndarray
     return rows.ravel(), cols.ravel(), G.ravel()
 
 
+#: a mass on a dependent DOF whose row of ``T_f`` has more entries than this is kept out of the
+#: sparse ``M_ff`` as a rank-one term (:meth:`Reduction.ff_split`)
+LOW_RANK_MIN_TERMS = 48
+
+
 @dataclass(frozen=True)
 class Reduction:
     """Map between full DOFs and the free / supported partitions."""
@@ -85,6 +90,37 @@ class Reduction:
     def ff(self, A: sp.spmatrix) -> sp.csr_matrix:
         """Free-free block ``T_f^T A T_f`` (e.g. K_ff, M_ff)."""
         return self._block(A, self.free, self.T_f, self.free, self.T_f)
+
+    def ff_split(self, M: sp.spmatrix, min_terms: int = LOW_RANK_MIN_TERMS):
+        """``T_f^T M T_f`` with the masses of dependent DOFs spread over many DOFs kept as a low-rank term.
+
+        A dependent DOF ``d`` whose row of ``M`` holds only its diagonal ``m_d`` (a point mass on an
+        RBE3 reference node) adds ``m_d t_d t_d^T`` to ``M_ff``, ``t_d`` being its row of ``T_f``. When
+        ``t_d`` has more than ``min_terms`` entries that block is dense (a distributed mass couples
+        every node it is spread over); such terms are returned as the ``W W^T`` of a
+        :class:`hullvib.linalg.SparsePlusLowRank`, ``W`` holding the columns ``sqrt(m_d) t_d``. With
+        no such DOF the result is :meth:`ff`'s sparse matrix.
+        """
+        from .linalg import SparsePlusLowRank
+
+        if self.simple or len(self.dependent) == 0:
+            return self.ff(M)
+        M = sp.csr_matrix(M, dtype=float)
+        n = M.shape[0]
+        row = np.repeat(np.arange(n), np.diff(M.indptr))
+        off = np.bincount(row[(M.indices != row) & (M.data != 0.0)], minlength=n)
+        diag = M.diagonal()
+        dep = self.dependent
+        terms = np.diff(self.T_f.indptr)[dep]
+        chosen = dep[(off[dep] == 0) & (diag[dep] > 0.0) & (terms > min_terms)]
+        if chosen.size == 0:
+            return self.ff(M)
+        spread = np.zeros(n)
+        spread[chosen] = diag[chosen]
+        rest = (M - sp.diags(spread, format="csr")).tocsr()
+        rest.eliminate_zeros()
+        W = (self.T_f[chosen].T @ sp.diags(np.sqrt(diag[chosen]))).tocsc()
+        return SparsePlusLowRank(self.ff(rest), W)
 
     def fp(self, A: sp.spmatrix) -> sp.csr_matrix:
         """Free-supported coupling block ``T_f^T A T_p`` (e.g. K_fp)."""

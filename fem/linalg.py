@@ -803,14 +803,78 @@ def _mark_forked_child() -> None:
 os.register_at_fork(after_in_child=_mark_forked_child)
 
 
+class SparsePlusLowRank:
+    """A symmetric matrix ``S + W W^T``: a sparse ``S`` and a low-rank term (``W`` sparse, n x r).
+
+    The free-DOF mass matrix of a model with distributed masses is one: a mass on an RBE3 reference
+    node couples every node it is spread over, so ``T_f^T M T_f`` holds a dense block of rank at
+    most 6 per mass (:meth:`hullvib.constraints.Reduction.ff_split`). Kept as ``W W^T`` such a block
+    costs ``nnz(W)`` numbers instead of ``nnz(W)^2 / r``; ``K - sigma S`` factorises as fast as a
+    model without those masses, and solves with ``K - sigma M`` and its inertia follow from that
+    factor (:class:`LowRankShiftedFactorization`).
+
+    Supports what the eigensolvers use of a matrix: ``@`` with vectors and blocks (from either
+    side), ``diagonal()``, ``shape``, ``tocsr()`` / ``toarray()`` (assembled) and ``submatrix``.
+    """
+
+    __array_ufunc__ = None   # ``ndarray @ self`` defers to :meth:`__rmatmul__`
+
+    def __init__(self, sparse, W):
+        self.sparse = sp.csr_matrix(sparse, dtype=float)
+        self.W = sp.csc_matrix(W, dtype=float)
+        if self.W.shape[0] != self.sparse.shape[0] or self.sparse.shape[0] != self.sparse.shape[1]:
+            raise ValueError(f"S {self.sparse.shape} must be square with as many rows as W {self.W.shape}")
+        self.shape = self.sparse.shape
+        self.dtype = np.dtype(float)
+
+    @property
+    def rank(self) -> int:
+        """Columns of ``W``."""
+        return int(self.W.shape[1])
+
+    def __matmul__(self, X):
+        if sp.issparse(X):
+            return self.tocsr() @ X
+        return self.sparse @ X + self.W @ (self.W.T @ X)
+
+    def __rmatmul__(self, X):  # X A = (A X^T)^T, A symmetric
+        return (self @ np.asarray(X).T).T
+
+    dot = __matmul__
+
+    def diagonal(self) -> np.ndarray:
+        return self.sparse.diagonal() + np.asarray(self.W.multiply(self.W).sum(axis=1)).ravel()
+
+    def tocsr(self) -> sp.csr_matrix:
+        """``S + W W^T`` assembled."""
+        return (self.sparse + (self.W @ self.W.T)).tocsr()
+
+    def toarray(self) -> np.ndarray:
+        return self.tocsr().toarray()
+
+    def submatrix(self, index) -> "SparsePlusLowRank":
+        """The rows and columns ``index``: ``S[index][:, index] + W[index] W[index]^T``."""
+        return SparsePlusLowRank(self.sparse[index][:, index], self.W[index])
+
+    def zero_rows(self) -> np.ndarray:
+        """(n,) True on the rows (and, by symmetry, columns) that are zero in both terms."""
+        row = np.asarray(abs(self.sparse).sum(axis=1)).ravel()
+        return (row == 0) & (np.diff(self.W.tocsr().indptr) == 0)
+
+
 def csr_times_block(A, X) -> np.ndarray:
     """``A @ X`` for a sparse ``A`` and a block of vectors ``X`` (n, k), column-major result.
 
     For a CSR ``A`` and ``k > 1`` row ranges holding equal shares of the non-zeros are computed on
     all cores (scipy's product runs on one; the distributed masses of a hull put most of ``M``'s
     non-zeros in a few thousand rows, so equal row counts would leave one core with nearly all the
-    work). Each entry sums in the order of scipy's (the row's entries in storage order).
+    work). Each entry sums in the order of scipy's (the row's entries in storage order). A
+    :class:`SparsePlusLowRank` adds its low-rank term to the product of its sparse one.
     """
+    if isinstance(A, SparsePlusLowRank):
+        out = csr_times_block(A.sparse, X)
+        out += A.W @ (A.W.T @ np.asarray(X, dtype=float))
+        return out
     if not (sp.issparse(A) and A.format == "csr") or np.ndim(X) != 2 or X.shape[1] < 2 or _forked_child[0]:
         return np.asfortranarray(A @ X)
     Xc = np.asfortranarray(X, dtype=float)
@@ -833,8 +897,11 @@ class ShiftedPencil:
     """
 
     def __init__(self, K, M):
+        #: ``W`` of a :class:`SparsePlusLowRank` ``M``, whose sparse part alone is put on the pattern
+        self.low_rank = M.W if isinstance(M, SparsePlusLowRank) else None
+        self.K, self.M = K, M
         Ku = sp.triu(sp.csr_matrix(K, dtype=float), format="csr")
-        Mu = sp.triu(sp.csr_matrix(M, dtype=float), format="csr")
+        Mu = sp.triu(sp.csr_matrix(M.sparse if self.low_rank is not None else M, dtype=float), format="csr")
         both = (Ku + 1j * Mu).tocsr()
         both.sum_duplicates()
         both.sort_indices()
@@ -843,15 +910,89 @@ class ShiftedPencil:
         self.k_values = np.ascontiguousarray(both.data.real)
         self.m_values = np.ascontiguousarray(both.data.imag)
 
+    def assembled(self) -> "ShiftedPencil":
+        """The same pencil with a :class:`SparsePlusLowRank` ``M`` assembled (itself otherwise)."""
+        return self if self.low_rank is None else ShiftedPencil(self.K, self.M.tocsr())
+
     def upper(self, sigma: float) -> sp.csr_matrix:
-        """Upper triangle of ``K - sigma M`` (CSR, sorted indices)."""
+        """Upper triangle of ``K - sigma M`` (of ``K - sigma S`` for ``M = S + W W^T``; CSR, sorted indices)."""
         values = self.k_values - sigma * self.m_values if sigma != 0.0 else self.k_values.copy()
         return sp.csr_matrix((values, self.indices, self.indptr), shape=(self.n, self.n))
 
     def full(self, sigma: float) -> sp.csc_matrix:
-        """``K - sigma M`` (CSC, both triangles)."""
+        """``K - sigma M`` (``K - sigma S`` for ``M = S + W W^T``; CSC, both triangles)."""
         U = self.upper(sigma)
         return (U + sp.triu(U, k=1).T).tocsc()
+
+
+#: largest normwise backward error (Rigal & Gaches) of a low-rank-updated solve, tested once per
+#: factor, above which the assembled ``K - sigma M`` is factorised instead
+LOW_RANK_BACKWARD_ERROR = 1e-10
+
+
+class LowRankShiftedFactorization(Factorization):
+    """``K - sigma M`` for ``M = S + W W^T``, from a factor of ``A = K - sigma S``.
+
+    Solves by the Sherman-Morrison-Woodbury identity (Hager, SIAM Rev. 31 (1989) 221-239)::
+
+        (A - sigma W W^T)^-1 B = A^-1 B + Z C^-1 Z^T B,   Z = A^-1 W,   C = I / sigma - W^T Z  (r x r),
+
+    with ``Z`` computed once (``r`` solves). The inertia follows from the bordered matrix
+    ``[[A, W], [W^T, I / sigma]]``, whose two Schur complements are ``C`` and ``K - sigma M``
+    (Haynsworth, Linear Algebra Appl. 1 (1968) 73-81)::
+
+        neg(K - sigma M) = neg(A) + neg(C) - (r if sigma < 0 else 0).
+
+    The update is exact in exact arithmetic; in floating point it loses accuracy when ``A`` is
+    nearly singular while ``K - sigma M`` is not. One solve with a random right-hand side is
+    checked at construction: ``accurate`` is False when its normwise backward error exceeds
+    :data:`LOW_RANK_BACKWARD_ERROR`.
+
+    Raises
+    ------
+    ModelError
+        ``C`` is singular: the shift is an eigenvalue.
+    """
+
+    def __init__(self, base: Factorization, pencil: "ShiftedPencil", sigma: float, seed: int = 0):
+        super().__init__(base.n)
+        self.base, self.sigma, self.name = base, float(sigma), base.name
+        W = pencil.low_rank
+        r = W.shape[1]
+        Z = base.solve_columns(W.toarray(order="F"))
+        C = np.eye(r) / sigma - np.asarray(W.T @ Z)
+        lam, Q = sla.eigh(0.5 * (C + C.T))
+        scale = float(np.abs(lam).max())
+        if not np.all(np.isfinite(lam)) or float(np.abs(lam).min()) <= 64.0 * r * np.finfo(float).eps * scale:
+            raise ModelError(f"singular matrix: K - sigma M at sigma = {sigma:.6g} (the low-rank update is singular)")
+        self._Z = Z
+        self._Cinv = (Q / lam) @ Q.T
+        neg = base.negative_pivot_count()
+        self._neg = None if neg is None else int(neg) + int(np.count_nonzero(lam < 0.0)) - (r if sigma < 0.0 else 0)
+        # backward error of one solve with a random right-hand side (a singular A passes a test
+        # confined to the range of W: its null space is missed there)
+        b = np.random.default_rng(seed).standard_normal(self.n)
+        x = self.solve(b)
+        S = pencil.M.sparse
+        res = pencil.K @ x - sigma * (S @ x + W @ (W.T @ x)) - b
+        absW = abs(W)
+        norm_a = (abs(pencil.K).sum(axis=1).max() + abs(sigma) * (abs(S).sum(axis=1).max()
+                                                                 + (absW @ (absW.T @ np.ones(W.shape[0]))).max()))
+        self.backward_error = float(np.abs(res).max() / (norm_a * np.abs(x).max() + np.abs(b).max()))
+        self.accurate = self.backward_error <= LOW_RANK_BACKWARD_ERROR
+
+    def solve(self, b):
+        b = np.asarray(b, dtype=float)
+        return self.base.solve(b) + self._Z @ (self._Cinv @ (self._Z.T @ b))
+
+    def solve_columns(self, B):
+        B = np.asarray(B, dtype=float)
+        X = self.base.solve_columns(B)
+        X += self._Z @ (self._Cinv @ (self._Z.T @ B))
+        return X
+
+    def negative_pivot_count(self):
+        return self._neg
 
 
 def factorize_shifted(pencil: ShiftedPencil, sigma: float, solver: str = "auto",
@@ -864,11 +1005,39 @@ def factorize_shifted(pencil: ShiftedPencil, sigma: float, solver: str = "auto",
     ``positive_definite=True`` it tries its Cholesky factorisation first. The other backends get
     the assembled matrix through :func:`factorize`.
 
+    A pencil whose ``M`` is a :class:`SparsePlusLowRank` ``S + W W^T`` factorises ``K - sigma S``
+    and applies the low-rank update (:class:`LowRankShiftedFactorization`). When ``K - sigma S`` is
+    singular, or the update fails its accuracy test, the assembled ``K - sigma M`` is factorised.
+
     Raises
     ------
     ModelError
         The shifted matrix is singular (a shift on an eigenvalue).
     """
+    if isinstance(previous, LowRankShiftedFactorization):
+        previous = previous.base
+    if pencil.low_rank is None or sigma == 0.0:
+        return _factorize_pencil(pencil, sigma, solver, positive_definite, previous)
+    t0 = time.perf_counter()
+    try:
+        base = _factorize_pencil(pencil, sigma, solver, positive_definite, previous)
+    except ModelError:  # K - sigma S singular; K - sigma M need not be
+        base = None
+    if base is not None:
+        fact = LowRankShiftedFactorization(base, pencil, sigma)
+        if fact.accurate:
+            fact.analysis_seconds = getattr(base, "analysis_seconds", None)
+            fact.seconds = time.perf_counter() - t0
+            return fact
+        del fact
+    fact = _factorize_pencil(pencil.assembled(), sigma, solver, positive_definite, None)
+    fact.seconds = time.perf_counter() - t0
+    return fact
+
+
+def _factorize_pencil(pencil: ShiftedPencil, sigma: float, solver: str, positive_definite: bool | None,
+                      previous: Factorization | None) -> Factorization:
+    """:func:`factorize_shifted` of the pencil's sparse part."""
     if _candidates(solver, positive_definite) != ["pardiso"]:
         return factorize(pencil.full(sigma), solver=solver, check_singular=False, positive_definite=positive_definite)
     t0 = time.perf_counter()
@@ -941,7 +1110,9 @@ __all__ = [
     "AUTO_ORDER",
     "POSITIVE_DEFINITE_ONLY",
     "Factorization",
+    "LowRankShiftedFactorization",
     "ShiftedPencil",
+    "SparsePlusLowRank",
     "available_solvers",
     "csr_times_block",
     "factorize",

@@ -426,7 +426,8 @@ def run_transient(prep: PreparedModel, setup: TransientSetup | None = None, prog
 
         nmodes = int(an["modes"])
         # block shifted Lanczos (one factor per shift for blocks of solves; its own Sturm count)
-        omega2, phi, _ = solve_modes(K_ff, M_ff, nmodes, "lanczos", an["solver"], an.get("shift"), None)
+        omega2, phi, _ = solve_modes(K_ff, red.ff_split(prep.M), nmodes, "lanczos", an["solver"], an.get("shift"),
+                                     None)
         timings["eigen"] = time.perf_counter() - t1
         res = modal_superposition(omega2, phi, opt, M=M_ff, modal_damping=zeta, **common)
     elif method == "craig-bampton":

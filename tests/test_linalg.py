@@ -232,9 +232,13 @@ def linalg_without_cholespy(monkeypatch):
     real_find_spec = importlib.util.find_spec
     monkeypatch.setattr(importlib.util, "find_spec",
                         lambda name, *a, **k: None if name == "cholespy" else real_find_spec(name, *a, **k))
+    # a reload re-runs the module in its own namespace: keep the original objects to put back, so
+    # that classes other modules imported before (isinstance checks) stay the module's own
+    saved = dict(vars(linalg))
     yield importlib.reload(linalg)
     monkeypatch.undo()
-    importlib.reload(linalg)
+    vars(linalg).clear()
+    vars(linalg).update(saved)
 
 
 def test_auto_falls_back_when_cholespy_is_absent(linalg_without_cholespy):

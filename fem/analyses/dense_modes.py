@@ -29,6 +29,8 @@ DENSE_MAX_DOFS = 800
 
 def massless_dofs(M) -> np.ndarray:
     """(n,) True on DOFs whose row and column of M are zero."""
+    if hasattr(M, "zero_rows"):  # hullvib.linalg.SparsePlusLowRank (symmetric)
+        return M.zero_rows()
     M = sp.csr_matrix(M)
     row = np.asarray(abs(M).sum(axis=1)).ravel()
     col = np.asarray(abs(M).sum(axis=0)).ravel()

@@ -34,8 +34,9 @@ import scipy.sparse.linalg as spla
 from threadpoolctl import threadpool_limits
 
 from hullvib.errors import ModelError
-from hullvib.linalg import (POSITIVE_DEFINITE_ONLY, ShiftedPencil, available_solvers, csr_times_block, factorize,
-                            factorize_shifted, negative_eigenvalue_count)
+from hullvib.linalg import (POSITIVE_DEFINITE_ONLY, LowRankShiftedFactorization, ShiftedPencil, SparsePlusLowRank,
+                            available_solvers, csr_times_block, factorize, factorize_shifted,
+                            negative_eigenvalue_count)
 
 log = logging.getLogger(__name__)
 
@@ -45,9 +46,10 @@ log = logging.getLogger(__name__)
 DEFAULT_SHIFT_FACTOR = 1e-9
 
 
-def _check_matrices(K, M, nmodes: int):
+def _check_matrices(K, M, nmodes: int, keep_low_rank: bool = False):
     K = sp.csr_matrix(K, dtype=float)
-    M = sp.csr_matrix(M, dtype=float)
+    if not (keep_low_rank and isinstance(M, SparsePlusLowRank)):
+        M = sp.csr_matrix(M.tocsr() if isinstance(M, SparsePlusLowRank) else M, dtype=float)
     n = K.shape[0]
     if K.shape != (n, n) or M.shape != (n, n):
         raise ValueError(f"K {K.shape} and M {M.shape} must be square and of the same size")
@@ -812,6 +814,9 @@ def eigen_lanczos(K, M, nmodes: int, shift: float | None = None, solver: str = "
     Parameters
     ----------
     K, M : (n, n) sparse symmetric
+        ``M`` may be a :class:`hullvib.linalg.SparsePlusLowRank` ``S + W W^T`` (distributed masses):
+        the shifts then factorise ``K - sigma S`` and apply the low-rank update
+        (:class:`hullvib.linalg.LowRankShiftedFactorization`), which also gives the inertia.
     nmodes : int
     shift : float, optional
         Starting shift sigma_1 [rad^2/s^2].
@@ -852,12 +857,13 @@ def eigen_lanczos(K, M, nmodes: int, shift: float | None = None, solver: str = "
         ordering and symbolic analysis inside the first factorisation) and ``sturm_check`` (the fields of :func:`sturm_check`: ``sigma_hz``, ``count_below``,
         ``reported``, ``ok``, ``message``).
     """
-    K, M = _check_matrices(K, M, nmodes)
+    K, M = _check_matrices(K, M, nmodes, keep_low_rank=True)
     if factor is not None and shift is None:
         raise ValueError("a given factor needs the shift it was made at")
     n = K.shape[0]
     p = nmodes
     if n <= 4 * p + 20 or nmodes >= n - 1:  # tiny model: dense, then the count at the upper shift
+        M = M.tocsr()
         w, V = sla.eigh(K.toarray(), M.toarray())
         omega2, phi = w[:p], _mass_normalise(M, V[:, :p])
         sigma2 = _upper_shift(K, M, omega2, rel_gap)
@@ -868,6 +874,11 @@ def eigen_lanczos(K, M, nmodes: int, shift: float | None = None, solver: str = "
     with threadpool_limits(limits=1, user_api="blas"):
         return _eigen_lanczos(K, M, p, shift, solver, tol, block, max_basis, seed, precise,
                               move_tol if sturm else tol, rel_gap, sturm, factor)
+
+
+def _low_rank_of(fact) -> int:
+    """Rank of the mass update a factor applies (0 for a factor of the assembled pencil)."""
+    return int(fact._Z.shape[1]) if isinstance(fact, LowRankShiftedFactorization) else 0
 
 
 def _upper_shift(K, M, omega2, rel_gap):
@@ -1017,7 +1028,7 @@ def _eigen_lanczos(K, M, p, shift, solver, tol, block, max_basis, seed, precise,
         phases["analysis_wall"] = round(analysis, 4)  # ordering + symbolic, inside factor_low_shift
     info = {"shifts": [sigma1, sigma2], "factorizations": 2, "solves": int(solves), "basis": basis,
             "upper_runs": len(basis) - 1,
-            "backend": backends, "phases_s": phases}
+            "backend": backends, "phases_s": phases, "low_rank_mass": _low_rank_of(fact)}
     info["sturm_check"] = _sturm_result(count, omega2[:p], sigma2, found_below)
     if omega2.size < p:
         raise ModelError(f"block Lanczos found only {omega2.size} of {p} modes below {_hz(sigma2):.6g} Hz "

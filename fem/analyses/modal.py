@@ -37,6 +37,13 @@ def solve_modes(K_ff, M_ff, nmodes, method="arpack", solver="auto", shift=None, 
     return omega2, phi, info
 
 
+def assembled(M):
+    """``M`` as a sparse matrix (a :class:`hullvib.linalg.SparsePlusLowRank` is summed)."""
+    from ..linalg import SparsePlusLowRank
+
+    return M.tocsr() if isinstance(M, SparsePlusLowRank) else M
+
+
 def modal_options(analysis: dict) -> dict:
     """Eigen-solver options of an ``[analysis]`` table (defaults filled in by the case schema;
     ``shift`` and ``tol`` stay None for the solver's own choice)."""
@@ -88,7 +95,8 @@ def run_modal(prep):
     case, model, red = prep.case, prep.model, prep.reduction
     opt = modal_options(case.data["analysis"])
     K_ff = red.ff(prep.K)
-    M_ff = red.ff(prep.M)
+    # block Lanczos keeps the distributed masses as a low-rank term (factors of K - sigma S)
+    M_ff = red.ff_split(prep.M) if opt["method"] == "lanczos" else red.ff(prep.M)
     K_t, linearised_at = linearised_stiffness(prep)
     K_ff = K_ff + K_t
     from .dense_modes import DENSE_MAX_DOFS, dense_modes, massless_dofs
@@ -111,6 +119,7 @@ def run_modal(prep):
     t0 = time.perf_counter()
     with progress.phase("eigen solution"):
         if dense_reason:
+            M_ff = assembled(M_ff)
             omega2, phi, info = dense_modes(K_ff, M_ff, nmodes, dof_name=prep.free_dof_name)
             opt["method"] = "dense"
         else:
@@ -136,7 +145,7 @@ def run_modal(prep):
         t2 = time.perf_counter()
         try:
             with progress.phase("Sturm check"):
-                sc = sturm_check(K_ff, M_ff, omega2, solver=opt["solver"])
+                sc = sturm_check(K_ff, assembled(M_ff), omega2, solver=opt["solver"])
         except MemoryError:  # the modes are valid; only their completeness proof is missing
             sc = {"ok": None, "skipped": True,
                   "message": f"Sturm check skipped: not enough memory to factorise K - sigma M ({red.nf} DOFs); "
