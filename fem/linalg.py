@@ -47,6 +47,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numba import get_num_threads, njit, prange
+from threadpoolctl import threadpool_limits
 
 from hullvib import progress
 from hullvib.errors import ModelError
@@ -826,16 +827,30 @@ class SparsePlusLowRank:
             raise ValueError(f"S {self.sparse.shape} must be square with as many rows as W {self.W.shape}")
         self.shape = self.sparse.shape
         self.dtype = np.dtype(float)
+        # W's non-zero rows (the nodes the masses are spread over) and W on them: products with
+        # blocks gather and scatter those rows only, never copying a whole block
+        self.rows = np.unique(self.W.indices)
+        self._W_rows = sp.csr_matrix(self.W[self.rows])
 
     @property
     def rank(self) -> int:
         """Columns of ``W``."""
         return int(self.W.shape[1])
 
+    def transpose_low_rank_times(self, X) -> np.ndarray:
+        """``W^T X`` (r,) or (r, k)."""
+        return self._W_rows.T @ X[self.rows]
+
+    def add_low_rank_times(self, G, out) -> None:
+        """``out += W G`` in place, for ``G`` (r,) or (r, k)."""
+        out[self.rows] += self._W_rows @ G
+
     def __matmul__(self, X):
         if sp.issparse(X):
             return self.tocsr() @ X
-        return self.sparse @ X + self.W @ (self.W.T @ X)
+        out = self.sparse @ X
+        self.add_low_rank_times(self.transpose_low_rank_times(X), out)
+        return out
 
     def __rmatmul__(self, X):  # X A = (A X^T)^T, A symmetric
         return (self @ np.asarray(X).T).T
@@ -873,7 +888,7 @@ def csr_times_block(A, X) -> np.ndarray:
     """
     if isinstance(A, SparsePlusLowRank):
         out = csr_times_block(A.sparse, X)
-        out += A.W @ (A.W.T @ np.asarray(X, dtype=float))
+        A.add_low_rank_times(A.transpose_low_rank_times(np.asarray(X, dtype=float)), out)
         return out
     if not (sp.issparse(A) and A.format == "csr") or np.ndim(X) != 2 or X.shape[1] < 2 or _forked_child[0]:
         return np.asfortranarray(A @ X)
@@ -957,10 +972,11 @@ class LowRankShiftedFactorization(Factorization):
     def __init__(self, base: Factorization, pencil: "ShiftedPencil", sigma: float, seed: int = 0):
         super().__init__(base.n)
         self.base, self.sigma, self.name = base, float(sigma), base.name
+        self._mass = pencil.M
         W = pencil.low_rank
         r = W.shape[1]
-        Z = base.solve_columns(W.toarray(order="F"))
-        C = np.eye(r) / sigma - np.asarray(W.T @ Z)
+        Z = np.asfortranarray(base.solve_columns(W.toarray(order="F")))
+        C = np.eye(r) / sigma - self._mass.transpose_low_rank_times(Z)
         lam, Q = sla.eigh(0.5 * (C + C.T))
         scale = float(np.abs(lam).max())
         if not np.all(np.isfinite(lam)) or float(np.abs(lam).min()) <= 64.0 * r * np.finfo(float).eps * scale:
@@ -982,14 +998,19 @@ class LowRankShiftedFactorization(Factorization):
         self.accurate = self.backward_error <= LOW_RANK_BACKWARD_ERROR
 
     def solve(self, b):
-        b = np.asarray(b, dtype=float)
-        return self.base.solve(b) + self._Z @ (self._Cinv @ (self._Z.T @ b))
+        y = self.base.solve(np.asarray(b, dtype=float))
+        # Z^T b = W^T A^-1 b = W^T y (A symmetric): a product with the sparse W, not with Z
+        return y + self._Z @ (self._Cinv @ self._mass.transpose_low_rank_times(y))
 
     def solve_columns(self, B):
-        B = np.asarray(B, dtype=float)
-        X = self.base.solve_columns(B)
-        X += self._Z @ (self._Cinv @ (self._Z.T @ B))
-        return X
+        Y = np.asfortranarray(self.base.solve_columns(np.asarray(B, dtype=float)))
+        if Y.ndim == 1:
+            return self.solve(B)
+        H = self._Cinv @ self._mass.transpose_low_rank_times(Y)
+        # Y += Z H in place (BLAS dgemm into the column-major block, on both cores: a tall n x r
+        # product the one-thread limit around block Lanczos would halve)
+        with threadpool_limits(limits=_pardiso_threads(), user_api="blas"):
+            return sla.blas.dgemm(1.0, self._Z, H, beta=1.0, c=Y, overwrite_c=True)
 
     def negative_pivot_count(self):
         return self._neg
