@@ -69,6 +69,12 @@ def distributing_link_rows(points: np.ndarray, reference: int, nodes: np.ndarray
 #: sparse ``M_ff`` as a rank-one term (:meth:`Reduction.ff_split`)
 LOW_RANK_MIN_TERMS = 48
 
+#: ... and only when those terms' blocks would add more entries per free DOF than this (a shell
+#: mesh's stiffness has 27-29 per row). On the tracked hull: 25 per DOF at 14k DOFs, where the
+#: low-rank update cost 0.03-0.05 s more per shift than it saved; 65 at 146k (even); 388 at 1M
+#: (the eigen solve took 120.6 s against 180.6 s) (docs/performance.md)
+LOW_RANK_MIN_FILL = 36
+
 
 @dataclass(frozen=True)
 class Reduction:
@@ -99,7 +105,8 @@ class Reduction:
         ``t_d`` has more than ``min_terms`` entries that block is dense (a distributed mass couples
         every node it is spread over); such terms are returned as the ``W W^T`` of a
         :class:`hullvib.linalg.SparsePlusLowRank`, ``W`` holding the columns ``sqrt(m_d) t_d``. With
-        no such DOF the result is :meth:`ff`'s sparse matrix.
+        no such DOF, or when their blocks would add fewer than :data:`LOW_RANK_MIN_FILL` entries
+        per free DOF (too few to slow a factorisation down), the result is :meth:`ff`'s sparse matrix.
         """
         from .linalg import SparsePlusLowRank
 
@@ -112,8 +119,11 @@ class Reduction:
         diag = M.diagonal()
         dep = self.dependent
         terms = np.diff(self.T_f.indptr)[dep]
-        chosen = dep[(off[dep] == 0) & (diag[dep] > 0.0) & (terms > min_terms)]
-        if chosen.size == 0:
+        keep = (off[dep] == 0) & (diag[dep] > 0.0) & (terms > min_terms)
+        chosen = dep[keep]
+        # the dense blocks these terms would put in M_ff (an upper estimate: overlaps counted twice),
+        # per free DOF, against what a shell mesh's stiffness has per row
+        if chosen.size == 0 or np.sum(terms[keep].astype(float) ** 2) <= LOW_RANK_MIN_FILL * self.nf:
             return self.ff(M)
         spread = np.zeros(n)
         spread[chosen] = diag[chosen]

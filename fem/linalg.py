@@ -47,7 +47,6 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numba import get_num_threads, njit, prange
-from threadpoolctl import threadpool_limits
 
 from hullvib import progress
 from hullvib.errors import ModelError
@@ -1007,10 +1006,9 @@ class LowRankShiftedFactorization(Factorization):
         if Y.ndim == 1:
             return self.solve(B)
         H = self._Cinv @ self._mass.transpose_low_rank_times(Y)
-        # Y += Z H in place (BLAS dgemm into the column-major block, on both cores: a tall n x r
-        # product the one-thread limit around block Lanczos would halve)
-        with threadpool_limits(limits=_pardiso_threads(), user_api="blas"):
-            return sla.blas.dgemm(1.0, self._Z, H, beta=1.0, c=Y, overwrite_c=True)
+        # Y += Z H in place (BLAS dgemm into the column-major block; lifting the one-thread BLAS
+        # limit of block Lanczos around it doubled the Lanczos orthogonalisation time of the 14k hull)
+        return sla.blas.dgemm(1.0, self._Z, H, beta=1.0, c=Y, overwrite_c=True)
 
     def negative_pivot_count(self):
         return self._neg
