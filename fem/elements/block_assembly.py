@@ -85,7 +85,7 @@ def add_element_blocks(Ke, nn, inv_e, data):
                     blk[i, j] += Ke[6 * a + i, 6 * b + j]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _colour_chunks(ptr, c, serial):
     """(first position in ``order``, elements, elements per chunk, chunks) of colour ``c``; the serial
     colour is one chunk (its elements may share nodes)."""

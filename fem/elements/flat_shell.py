@@ -429,7 +429,7 @@ def flat_shell_resultants(xyz, nn, thickness, E, nu, u_e, offset, kernel) -> dic
             "axes": R}
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def discrete_kirchhoff_curvatures(dNx, dNy, H, Bb):
     """Curvature rows ``Bb`` (3, ndof) = beta_x,x, beta_y,y, beta_x,y + beta_y,x of a discrete
     Kirchhoff rotation field ``beta_i = sum_a N_a H[a, i, :] u`` (Batoz, Bathe & Ho 1980 for the

@@ -62,7 +62,7 @@ _G3_WEIGHT = np.array([5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0])
 # ----------------------------------------------------------------------------------
 # MITC4 flat element kernels
 # ----------------------------------------------------------------------------------
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def _q4_point(xi, eta, xl, N, dx, dy, jac):
     """Bilinear shape functions, Cartesian derivatives; jac = [x_xi, y_xi, x_eta, y_eta, det]."""
     x_xi = 0.0
@@ -94,14 +94,14 @@ def _q4_point(xi, eta, xl, N, dx, dy, jac):
     jac[4] = det
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def _edge_term(values, i, j, v):
     """Edge (i, j) drilling term: +v on node j (theta_j), -v on node i (theta_i)."""
     values[j] += v
     values[i] -= v
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def _q4_drill(xi, eta, xl, jac, Nu, Nv, Nux, Nuy, Nvx, Nvy):
     """Allman-type drilling shape functions (Ibrahimbegovic et al. 1990, eq. 7).
 
@@ -147,7 +147,7 @@ def _q4_drill(xi, eta, xl, jac, Nu, Nv, Nux, Nuy, Nvx, Nvy):
         _edge_term(Nvy, i, j, My * cv)
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def _q4_membrane_B(N, dx, dy, Nux, Nuy, Nvx, Nvy, Bm, g):
     """Membrane strain rows Bm (3, 12) and penalty row g (12,) = skew(grad u) - theta.
 
@@ -169,7 +169,7 @@ def _q4_membrane_B(N, dx, dy, Nux, Nuy, Nvx, Nvy, Bm, g):
         g[c + 2] = 0.5 * (Nvx[a] - Nuy[a]) - N[a]
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def _q4_covariant_shear(xi, eta, xl, N, dx, dy, jac, row_xi, row_eta):
     """Covariant transverse shear strains gamma_xi, gamma_eta (12,) at one point.
 
@@ -191,7 +191,7 @@ def _q4_covariant_shear(xi, eta, xl, N, dx, dy, jac, row_xi, row_eta):
         row_eta[c + 2] = N[a] * jac[2]
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def _q4_plate_B(xi, eta, dx, dy, jac, tie, Bb, Bs):
     """Bending rows Bb (3, 12) and MITC4 assumed shear rows Bs (2, 12) at (xi, eta).
 
@@ -224,7 +224,7 @@ def _q4_tying(xl, N, dx, dy, jac, tie):
     _q4_covariant_shear(1.0, 0.0, xl, N, dx, dy, jac, tie[4], tie[3])
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def _lower_btdb_iso(K, B, d11, d12, d33, w):
     """Lower triangle of K += w B^T D B, B (3, 12), K (12, 12), D = [[d11, d12, 0], [d12, d11, 0], [0, 0, d33]]."""
     for c in range(12):
@@ -235,7 +235,7 @@ def _lower_btdb_iso(K, B, d11, d12, d33, w):
             K[c, r] += B[0, r] * e0 + B[1, r] * e1 + B[2, r] * e2
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def _lower_btb_shear(K, B, w):
     """Lower triangle of K += w B^T B for the two transverse shear rows B (2, 12), K (12, 12)."""
     for c in range(12):
@@ -250,7 +250,7 @@ def _lower_btb_shear(K, B, w):
 FORMULATIONS = {"mitc4": 0, "mitc4+": 1, "dkq": 2, "dkmq": 3}
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def _covariant_membrane_rows(r, s, X, row_rr, row_ss, row_rs):
     """Covariant membrane strains e_rr, e_ss, e_rs (Ko, Lee & Bathe 2017, eq. 7b) of the bilinear
     mid-surface X (4, 3) at (r, s): rows (12,) over the mid-surface translations (u, v, w) per node."""
@@ -306,7 +306,7 @@ def mitc4_plus_tying(X, tie, coef, scratch):
     coef[4] = 2.0 * cr * cs / d
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def _mitc4_plus_assumed_rows(r, s, tie, coef, out):
     """MITC4+ assumed covariant membrane strains e_rr, e_ss, e_rs at (r, s) (Ko, Lee & Bathe 2017,
     eq. 27a-c) from the tying rows of :func:`mitc4_plus_tying`: out (3, 12) over the mid-surface
@@ -326,7 +326,7 @@ def _mitc4_plus_assumed_rows(r, s, tie, coef, out):
                      + (1.0 + aE * r * s) * tie[4, c])
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def _cross_into(a, b, out):
     out[0] = a[1] * b[2] - a[2] * b[1]
     out[1] = a[2] * b[0] - a[0] * b[2]
@@ -463,7 +463,7 @@ def _mitc4_plus_point_B(r, s, zeta, X, V, t, work, frame):
     return det
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def _mitc4_plus_geometry(xl, z, X, h, zlink):
     """Mid-surface coordinates X (4, 3) = (mean-plane x, y, node height h), h from the link lengths
     z = offset - h (sum h = 0 on a quad's mean plane), and the offset-only link lengths zlink."""
@@ -607,7 +607,7 @@ def _q4_membrane_stiffness(xl, t, E, nu, Km, work):
             Km[cc, r] += g[r] * e
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def _scatter_membrane_plate(Km, Kp, mmap, pmap, K):
     """K (24, 24) from the lower triangles of the membrane Km and plate Kp (uncoupled in the flat element)."""
     K[:, :] = 0.0
@@ -651,7 +651,7 @@ def mitc4_flat_stiffness(xl, t, E, nu, K, work):
 # ----------------------------------------------------------------------------------
 # DKQ / DKMQ flat element kernels (bending on the MITC4 element's Allman membrane)
 # ----------------------------------------------------------------------------------
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def _serendipity_derivs(xi, eta, jac, dNx, dNy):
     """Cartesian derivatives (8,) of the 8-node serendipity functions at (xi, eta): corners 0-3, then the
     mid-sides of edges (0, 1), (1, 2), (2, 3), (3, 0); jac from :func:`_q4_point` (straight edges, so the
@@ -742,7 +742,7 @@ def dkq_rotation_field(xl, t, nu, shear, H, qtie):
             qtie[row, 3 * a + 2] += sgn * cq * ary
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def _dkq_point_B(xi, eta, jac, H, qtie, dNx, dNy, Bb, Bq):
     """Curvature rows Bb (3, 12) = beta_x,x, beta_y,y, beta_x,y + beta_y,x of the serendipity rotation
     field and the Cartesian edge-shear rows Bq (2, 12) (qtie interpolated as MITC4's tied strains) at
