@@ -788,6 +788,11 @@ def _csr_times_rows(indptr, indices, data, X, bounds, out):
                 out[i, j] = acc[j]
 
 
+#: smallest matrix (non-zeros) that :func:`csr_times_block` multiplies on all cores: below it the
+#: product takes milliseconds either way, and a run that never needs the compiled kernel does not
+#: compile it (1.5 s of the default hull's first run)
+PARALLEL_PRODUCT_MIN_NNZ = 2_000_000
+
 #: row ranges per thread in :func:`csr_times_block` (equal shares of the non-zeros)
 _ROW_RANGES_PER_THREAD = 8
 
@@ -879,7 +884,7 @@ class SparsePlusLowRank:
 def csr_times_block(A, X) -> np.ndarray:
     """``A @ X`` for a sparse ``A`` and a block of vectors ``X`` (n, k), column-major result.
 
-    For a CSR ``A`` and ``k > 1`` row ranges holding equal shares of the non-zeros are computed on
+    For a CSR ``A`` with at least :data:`PARALLEL_PRODUCT_MIN_NNZ` non-zeros and ``k > 1`` row ranges holding equal shares of the non-zeros are computed on
     all cores (scipy's product runs on one; the distributed masses of a hull put most of ``M``'s
     non-zeros in a few thousand rows, so equal row counts would leave one core with nearly all the
     work). Each entry sums in the order of scipy's (the row's entries in storage order). A
@@ -889,7 +894,8 @@ def csr_times_block(A, X) -> np.ndarray:
         out = csr_times_block(A.sparse, X)
         A.add_low_rank_times(A.transpose_low_rank_times(np.asarray(X, dtype=float)), out)
         return out
-    if not (sp.issparse(A) and A.format == "csr") or np.ndim(X) != 2 or X.shape[1] < 2 or _forked_child[0]:
+    if (not (sp.issparse(A) and A.format == "csr") or np.ndim(X) != 2 or X.shape[1] < 2 or _forked_child[0]
+            or A.nnz < PARALLEL_PRODUCT_MIN_NNZ):
         return np.asfortranarray(A @ X)
     Xc = np.asfortranarray(X, dtype=float)
     out = np.empty((A.shape[0], Xc.shape[1]), order="F")

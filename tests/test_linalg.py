@@ -410,10 +410,13 @@ def test_pardiso_cholesky_gives_way_on_indefinite_and_singular_matrices():
     np.testing.assert_allclose(c2.solve(bb), np.linalg.solve(A2.toarray(), bb), rtol=1e-9)
 
 
-def test_csr_times_block_matches_scipy_and_dense():
+def test_csr_times_block_matches_scipy_and_dense(monkeypatch):
     # the compiled parallel product against scipy's (same summation order: equal to the bit) and a
     # dense product (1e-14 of the entries' scale); non-CSR inputs and single vectors take scipy's path
+    import hullvib.linalg
     from hullvib.linalg import csr_times_block
+
+    monkeypatch.setattr(hullvib.linalg, "PARALLEL_PRODUCT_MIN_NNZ", 0)  # the compiled kernel at this size
 
     A = random_symmetric(300, 0.05, 3).tocsr()
     X = np.asfortranarray(np.random.default_rng(2).standard_normal((300, 7)))
@@ -425,12 +428,15 @@ def test_csr_times_block_matches_scipy_and_dense():
     np.testing.assert_array_equal(csr_times_block(A, X[:, :1]), A @ X[:, :1])
 
 
-def test_csr_times_block_in_a_forked_child():
+def test_csr_times_block_in_a_forked_child(monkeypatch):
     # a child forked after the parent ran the parallel product (numba's GNU OpenMP layer aborts such
     # a child if it uses OpenMP again) still multiplies, serially, to scipy's result
     import multiprocessing
 
+    import hullvib.linalg
     from hullvib.linalg import csr_times_block
+
+    monkeypatch.setattr(hullvib.linalg, "PARALLEL_PRODUCT_MIN_NNZ", 0)
 
     A = random_symmetric(200, 0.05, 4).tocsr()
     X = np.asfortranarray(np.random.default_rng(5).standard_normal((200, 4)))
