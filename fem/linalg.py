@@ -884,10 +884,10 @@ class SparsePlusLowRank:
 def csr_times_block(A, X) -> np.ndarray:
     """``A @ X`` for a sparse ``A`` and a block of vectors ``X`` (n, k), column-major result.
 
-    For a CSR ``A`` with at least :data:`PARALLEL_PRODUCT_MIN_NNZ` non-zeros and ``k > 1`` row ranges holding equal shares of the non-zeros are computed on
-    all cores (scipy's product runs on one; the distributed masses of a hull put most of ``M``'s
-    non-zeros in a few thousand rows, so equal row counts would leave one core with nearly all the
-    work). Each entry sums in the order of scipy's (the row's entries in storage order). A
+    For a CSR ``A`` with at least :data:`PARALLEL_PRODUCT_MIN_NNZ` non-zeros and ``k > 1``, row
+    ranges holding equal shares of the non-zeros are computed on all cores (scipy's product runs on
+    one; the distributed masses of a hull, assembled, put most of ``M``'s non-zeros in a few thousand
+    rows, so equal row counts would leave one core with nearly all the work). Each entry sums in the order of scipy's (the row's entries in storage order). A
     :class:`SparsePlusLowRank` adds its low-rank term to the product of its sparse one.
     """
     if isinstance(A, SparsePlusLowRank):
@@ -1009,9 +1009,9 @@ class LowRankShiftedFactorization(Factorization):
 
     def solve_columns(self, B):
         Y = np.asfortranarray(self.base.solve_columns(np.asarray(B, dtype=float)))
-        if Y.ndim == 1:
-            return self.solve(B)
         H = self._Cinv @ self._mass.transpose_low_rank_times(Y)
+        if Y.ndim == 1:
+            return Y + self._Z @ H
         # Y += Z H in place (BLAS dgemm into the column-major block; lifting the one-thread BLAS
         # limit of block Lanczos around it doubled the Lanczos orthogonalisation time of the 14k hull)
         return sla.blas.dgemm(1.0, self._Z, H, beta=1.0, c=Y, overwrite_c=True)

@@ -92,6 +92,7 @@ def test_updated_factor_solves_and_counts_like_dense_lapack(solver, where):
     tol = 100 * np.finfo(float).eps * np.linalg.cond(A)
     np.testing.assert_allclose(fact.solve_columns(B), x_ref, rtol=0, atol=tol * np.abs(x_ref).max())
     np.testing.assert_allclose(fact.solve(B[:, 0]), x_ref[:, 0], rtol=0, atol=tol * np.abs(x_ref).max())
+    np.testing.assert_allclose(fact.solve_columns(B[:, 1]), x_ref[:, 1], rtol=0, atol=tol * np.abs(x_ref).max())
     count = fact.negative_pivot_count()
     if count is not None or solver != "superlu":
         assert count == int(np.count_nonzero(lam < sigma))
