@@ -189,7 +189,8 @@ def build_reduction(model: Model, K: sp.spmatrix, M: sp.spmatrix, extra_loaded: 
         raise ModelError(f"support on a DOF that a link makes dependent: {model.dof_name(int(bad[0]))} "
                          "(support the link's master or independent nodes instead)")
 
-    independent = np.setdiff1d(np.arange(ndof), dependent)
+    # (sorted, unique arrays: assume_unique skips a hash-based unique of 1M ids, 0.86 s each at 1M DOFs)
+    independent = np.setdiff1d(np.arange(ndof), dependent, assume_unique=True)
     simple = len(dependent) == 0
     if simple:
         T_ind = sp.identity(ndof, format="csr")
@@ -219,7 +220,7 @@ def build_reduction(model: Model, K: sp.spmatrix, M: sp.spmatrix, extra_loaded: 
         Tcol = T_ind.tocsc()
         kd = np.asarray((Tcol.multiply(K @ Tcol)).sum(axis=0)).ravel()
         md = np.asarray((Tcol.multiply(M @ Tcol)).sum(axis=0)).ravel()
-    candidates = np.setdiff1d(independent, fixed)
+    candidates = np.setdiff1d(independent, fixed, assume_unique=True)
     kmax = np.abs(kd[candidates]).max() if len(candidates) else 0.0
     unstiff_mask = np.abs(kd) <= 1e-14 * max(kmax, 1e-300)
     if extra_stiffened is not None:  # e.g. DOFs held by nonlinear springs, which are not in K
@@ -241,7 +242,7 @@ def build_reduction(model: Model, K: sp.spmatrix, M: sp.spmatrix, extra_loaded: 
         raise ModelError(f"mechanism: no element stiffens {names}{more}, but they carry mass or load "
                          "(add a support, a spring or a link there)")
     removed = unstiff
-    free = np.setdiff1d(candidates, removed)
+    free = np.setdiff1d(candidates, removed, assume_unique=True)
     T_f = T_ind[:, free].tocsr()
     T_p = T_ind[:, fixed].tocsr()
     return Reduction(ndof=ndof, free=free, supported=fixed, T_f=T_f, T_p=T_p,
