@@ -47,7 +47,7 @@ Lumped mass
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 HRZ_ROTARY_FACTOR = 1.0 / 78.0
 """Bending rotary lumped mass ``HRZ_ROTARY_FACTOR * rho A L^3`` per node."""
@@ -81,9 +81,11 @@ def _inverse_shear_area(As, ne: int) -> np.ndarray:
         return np.where(np.isfinite(As) & (As > 0.0), 1.0 / np.where(As > 0.0, As, 1.0), 0.0)
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+# The beam kernels run serially: a model has thousands of beams, not hundreds of thousands (3,606
+# on the 1M-DOF hull), and serial kernels compile in 0.9 s instead of 2.2 s (parfor lowering)
+@njit(cache=True, error_model="numpy")
 def _axes_kernel(xyz, v, axes, length):
-    for e in prange(xyz.shape[0]):
+    for e in range(xyz.shape[0]):
         dx = xyz[e, 1, 0] - xyz[e, 0, 0]
         dy = xyz[e, 1, 1] - xyz[e, 0, 1]
         dz = xyz[e, 1, 2] - xyz[e, 0, 2]
@@ -110,14 +112,14 @@ def _axes_and_length(xyz, v):
     return axes, length
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def _stiffness_kernel(axes, L, E, G, A, Iy, Iz, J, inv_asy, inv_asz, out):
     # Global blocks (T, S, R11, R12 of the module docstring) laid out as
     #   [  T    S   -T    S  ]
     #   [  S'  R11 -S'   R12 ]
     #   [ -T   -S    T   -S  ]
     #   [  S'  R12 -S'   R11 ]
-    for e in prange(axes.shape[0]):
+    for e in range(axes.shape[0]):
         l = L[e]
         l2 = l * l
         phi_y = 12.0 * E[e] * Iz[e] * inv_asy[e] / (G[e] * l2)
@@ -167,9 +169,9 @@ def _stiffness(axes, length, E, G, A, Iy, Iz, J, Asy, Asz):
     return out
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def _lumped_mass_kernel(axes, L, rho, A, Iy, Iz, bending_factor, out):
-    for e in prange(axes.shape[0]):
+    for e in range(axes.shape[0]):
         half = 0.5 * rho[e] * L[e]
         bending = bending_factor * rho[e] * A[e] * L[e] ** 3
         m_x = half * (Iy[e] + Iz[e])
