@@ -881,6 +881,11 @@ class SparsePlusLowRank:
         return (row == 0) & (np.diff(self.W.tocsr().indptr) == 0)
 
 
+def assembled(M):
+    """``M`` as a sparse matrix: a :class:`SparsePlusLowRank` summed, anything else as given."""
+    return M.tocsr() if isinstance(M, SparsePlusLowRank) else M
+
+
 def csr_times_block(A, X) -> np.ndarray:
     """``A @ X`` for a sparse ``A`` and a block of vectors ``X`` (n, k), column-major result.
 
@@ -929,6 +934,17 @@ class ShiftedPencil:
         self.indptr, self.indices = both.indptr, both.indices
         self.k_values = np.ascontiguousarray(both.data.real)
         self.m_values = np.ascontiguousarray(both.data.imag)
+
+    @functools.cached_property
+    def abs_row_sum_bounds(self) -> tuple[float, float]:
+        """(max row sum of |K|, of |M|) (an upper bound for ``M = S + W W^T``): the infinity norms a
+        backward error is measured against."""
+        k = float(abs(self.K).sum(axis=1).max())
+        if self.low_rank is None:
+            return k, float(abs(self.M).sum(axis=1).max())
+        absW = abs(self.low_rank)
+        m = (abs(self.M.sparse).sum(axis=1).max() + (absW @ (absW.T @ np.ones(absW.shape[0]))).max())
+        return k, float(m)
 
     def assembled(self) -> "ShiftedPencil":
         """The same pencil with a :class:`SparsePlusLowRank` ``M`` assembled (itself otherwise)."""
@@ -994,13 +1010,16 @@ class LowRankShiftedFactorization(Factorization):
         # confined to the range of W: its null space is missed there)
         b = np.random.default_rng(seed).standard_normal(self.n)
         x = self.solve(b)
-        S = pencil.M.sparse
-        res = pencil.K @ x - sigma * (S @ x + W @ (W.T @ x)) - b
-        absW = abs(W)
-        norm_a = (abs(pencil.K).sum(axis=1).max() + abs(sigma) * (abs(S).sum(axis=1).max()
-                                                                 + (absW @ (absW.T @ np.ones(W.shape[0]))).max()))
+        res = pencil.K @ x - sigma * (pencil.M @ x) - b
+        norm_k, norm_m = pencil.abs_row_sum_bounds
+        norm_a = norm_k + abs(sigma) * norm_m
         self.backward_error = float(np.abs(res).max() / (norm_a * np.abs(x).max() + np.abs(b).max()))
         self.accurate = self.backward_error <= LOW_RANK_BACKWARD_ERROR
+
+    @property
+    def rank(self) -> int:
+        """Columns of ``W``: the rank of the mass update."""
+        return int(self._Z.shape[1])
 
     def solve(self, b):
         y = self.base.solve(np.asarray(b, dtype=float))
@@ -1138,6 +1157,7 @@ __all__ = [
     "LowRankShiftedFactorization",
     "ShiftedPencil",
     "SparsePlusLowRank",
+    "assembled",
     "available_solvers",
     "csr_times_block",
     "factorize",

@@ -35,7 +35,7 @@ from threadpoolctl import threadpool_limits
 
 from hullvib.errors import ModelError
 from hullvib.linalg import (POSITIVE_DEFINITE_ONLY, LowRankShiftedFactorization, ShiftedPencil, SparsePlusLowRank,
-                            available_solvers, csr_times_block, factorize, factorize_shifted,
+                            assembled, available_solvers, csr_times_block, factorize, factorize_shifted,
                             negative_eigenvalue_count)
 
 log = logging.getLogger(__name__)
@@ -49,7 +49,7 @@ DEFAULT_SHIFT_FACTOR = 1e-9
 def _check_matrices(K, M, nmodes: int, keep_low_rank: bool = False):
     K = sp.csr_matrix(K, dtype=float)
     if not (keep_low_rank and isinstance(M, SparsePlusLowRank)):
-        M = sp.csr_matrix(M.tocsr() if isinstance(M, SparsePlusLowRank) else M, dtype=float)
+        M = sp.csr_matrix(assembled(M), dtype=float)
     n = K.shape[0]
     if K.shape != (n, n) or M.shape != (n, n):
         raise ValueError(f"K {K.shape} and M {M.shape} must be square and of the same size")
@@ -878,7 +878,7 @@ def eigen_lanczos(K, M, nmodes: int, shift: float | None = None, solver: str = "
 
 def _low_rank_of(fact) -> int:
     """Rank of the mass update a factor applies (0 for a factor of the assembled pencil)."""
-    return int(fact._Z.shape[1]) if isinstance(fact, LowRankShiftedFactorization) else 0
+    return fact.rank if isinstance(fact, LowRankShiftedFactorization) else 0
 
 
 def _upper_shift(K, M, omega2, rel_gap):

@@ -37,13 +37,6 @@ def solve_modes(K_ff, M_ff, nmodes, method="arpack", solver="auto", shift=None, 
     return omega2, phi, info
 
 
-def assembled(M):
-    """``M`` as a sparse matrix (a :class:`hullvib.linalg.SparsePlusLowRank` is summed)."""
-    from ..linalg import SparsePlusLowRank
-
-    return M.tocsr() if isinstance(M, SparsePlusLowRank) else M
-
-
 def modal_options(analysis: dict) -> dict:
     """Eigen-solver options of an ``[analysis]`` table (defaults filled in by the case schema;
     ``shift`` and ``tol`` stay None for the solver's own choice)."""
@@ -90,6 +83,7 @@ def run_modal(prep):
     from ..mode_classification import classify_modes
     from ..prepare import case_info, model_geometry
     from ..results import ModalResult, frozen_mapping
+    from ..linalg import assembled
     from .eigen import sturm_check
 
     case, model, red = prep.case, prep.model, prep.reduction
