@@ -1116,8 +1116,8 @@ def _factorize_pencil(pencil: ShiftedPencil, sigma: float, solver: str, positive
         handle, previous._h = previous._h, None
     try:
         upper = pencil.upper(sigma)
-        # PARDISO's Cholesky: on the 146k-DOF hull its factor took 0.35 s less than the L D L^T and its
-        # block solves 15-25 % less (docs/performance.md); not positive definite: the L D L^T decides
+        # PARDISO's Cholesky when asked for (positive_definite=True); not positive definite: the L D L^T
+        # decides. The block Lanczos solver asks for the L D L^T at both shifts (one symbolic analysis)
         fact = _pardiso_cholesky(None, handle, upper) if positive_definite is True else None
         if fact is None:
             fact = _PardisoFactorization(None, None if positive_definite is True else handle, upper=upper)

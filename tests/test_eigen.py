@@ -333,6 +333,29 @@ def test_lanczos_matches_lapack_banded_with_own_sturm_count(solver):
     assert sturm_check(K, M, w, solver="superlu")["count_below"] == 25
 
 
+def test_lanczos_pardiso_one_symbolic_analysis_for_both_shifts(monkeypatch):
+    # both shifts are factorised as L D L^T on one PARDISO handle, so the ordering and symbolic
+    # analysis (phase 11) is done once and the upper shift is a numerical factorisation (phase 22)
+    # only; the modes still equal LAPACK's banded solver's (rect_problem_3000_reference)
+    if "pardiso" not in available_solvers():
+        pytest.skip("backend pardiso is not installed")
+    from hullvib import linalg
+
+    phases = []
+    call = linalg._MKLPardiso.call
+
+    def counted(self, phase, *args, **kwargs):
+        phases.append((phase, self.mtype))
+        return call(self, phase, *args, **kwargs)
+
+    monkeypatch.setattr(linalg._MKLPardiso, "call", counted)
+    K, M = rect_problem_3000()
+    w, phi, info = eigen_lanczos(K, M, 25, solver="pardiso")
+    np.testing.assert_allclose(w, rect_problem_3000_reference(), rtol=1e-10)
+    assert info["factorizations"] == 2 and info["sturm_check"]["ok"]
+    assert [ph for ph in phases if ph[0] in (11, 22)] == [(11, -2), (22, -2), (22, -2)]
+
+
 def test_lanczos_without_sturm_count_matches_lapack_banded():
     # reference: LAPACK's banded solver (rect_problem_3000_reference); sturm=False stops at the first
     # shift once every wanted pair is converged: one factorisation, no count

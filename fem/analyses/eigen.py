@@ -796,11 +796,11 @@ def eigen_lanczos(K, M, nmodes: int, shift: float | None = None, solver: str = "
     After Grimes, Lewis & Simon (SIAM J. Matrix Anal. Appl. 15 (1994) 228-272):
 
     1. ``K - sigma_1 M`` is factorised at the starting shift (default :func:`default_shift`, below the
-       spectrum) and block Lanczos runs until every wanted Ritz pair has a relative residual below
+       spectrum; with PARDISO as an ``L D L^T``, like the upper shift) and block Lanczos runs until every wanted Ritz pair has a relative residual below
        ``move_tol``; the pairs already at ``tol`` are locked.
     2. The second shift ``sigma_2`` is placed just above the highest wanted Ritz value (Ritz values
        bound the eigenvalues from above, so all wanted eigenvalues lie below it) and factorised with
-       an ``L D L^T`` (the same ordering and symbolic analysis when the backend keeps them). Its
+       an ``L D L^T`` (PARDISO: the first factor's ordering and symbolic analysis). Its
        inertia is the number ``c`` of eigenvalues below ``sigma_2`` (Sturm sequence property).
     3. Block Lanczos at ``sigma_2``, deflated against the locked vectors and started from the
        unfinished ones, converges the ``c - locked`` eigenvalues below ``sigma_2`` that are still
@@ -926,9 +926,13 @@ def _eigen_lanczos(K, M, p, shift, solver, tol, block, max_basis, seed, precise,
     clock = _PhaseClock()
     with clock("pencil"):
         pencil = ShiftedPencil(K, M)
+    # PARDISO with the Sturm check: the low shift gets an L D L^T like the upper one, whose factorisation
+    # then reuses its symbolic analysis (phase 22 only); a Cholesky factor hands on its ordering only.
+    # 146k-DOF hull: 7.8-8.2 s against 8.4-8.9 s for the whole solve (docs/performance.md)
+    low_positive_definite = True if sigma1 <= 0.0 and not (solver == "pardiso" and sturm) else None
     with clock("factor_low_shift"):
         fact = factor if factor is not None else factorize_shifted(
-            pencil, sigma1, solver=solver, positive_definite=True if sigma1 <= 0.0 else None)
+            pencil, sigma1, solver=solver, positive_definite=low_positive_definite)
     analysis = getattr(fact, "analysis_seconds", None)
     backends = [fact.name]
     # --- run A at the low shift: until all p wanted pairs are within move_tol
