@@ -40,7 +40,7 @@ def case_folder(size: float | None, folder: Path) -> Path:
                     str(mesh), "--quiet"], check=True)
     (folder / "hull.toml").write_text(re.sub(r'file = ".*tracked_hull.msh"', 'file = "hull.msh"',
                                              (HULL / "hull.toml").read_text()))
-    for name in ("suspension.toml", "bump_40kmh_liftoff.toml"):
+    for name in ("hull_structure.toml", "suspension.toml", "bump_40kmh_liftoff.toml"):
         (folder / name).write_text((HULL / name).read_text())
     return folder
 

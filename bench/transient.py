@@ -15,6 +15,7 @@ import json
 import os
 import re
 import resource
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -29,7 +30,8 @@ def main() -> None:
     ap.add_argument("--solver", default="auto")
     ap.add_argument("--modes", type=int, default=25)
     a = ap.parse_args()
-    model = open(os.path.join(ROOT, "cases", "tracked_hull", "model.toml")).read()
+    hull_dir = os.path.join(ROOT, "cases", "tracked_hull")
+    hull = open(os.path.join(hull_dir, "hull.toml")).read()
     bump = open(os.path.join(ROOT, "cases", "tracked_hull", "bump_40kmh.toml")).read()
     bump = bump.replace("pvd_every = 20", "pvd_every = 0")
     print(f"{'mesh':>8} {'DOFs':>8} {'method':>7} {'wall s':>7} {'integr s':>8} {'steps/s':>8} {'peak GiB':>8}")
@@ -41,8 +43,11 @@ def main() -> None:
                 mesh = os.path.join(tmp, f"hull_{size}.msh")
                 subprocess.run([sys.executable, "-m", "hullvib.cli", "mesh", "tracked-hull", "--size", size, "--out", mesh,
                                 "--quiet"], check=True)
-            with open(os.path.join(tmp, "model.toml"), "w") as fh:
-                fh.write(re.sub(r'file = ".*tracked_hull.msh"', f'file = "{mesh}"', model))
+            # model.toml includes hull.toml (its mesh pointed at this size), hull_structure.toml, tyres.toml
+            for name in ("model.toml", "hull_structure.toml", "tyres.toml"):
+                shutil.copy(os.path.join(hull_dir, name), tmp)
+            with open(os.path.join(tmp, "hull.toml"), "w") as fh:
+                fh.write(re.sub(r'file = ".*tracked_hull.msh"', f'file = "{mesh}"', hull))
             times = {}
             for method in ("direct", "modal"):
                 text = bump.replace('type = "transient"', f'type = "transient"\nmethod = "{method}"\nsolver = "{a.solver}"'

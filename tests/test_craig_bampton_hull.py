@@ -46,14 +46,14 @@ CUTOFF_HZ = 30.0
 
 
 def coarse_suspension_folder(folder: Path) -> Path:
-    """hull.toml on a size-0.4 mesh, suspension.toml and bump_40kmh_liftoff.toml copied beside it."""
+    """hull.toml on a size-0.4 mesh, hull_structure.toml, suspension.toml and bump_40kmh_liftoff.toml copied beside it."""
     mesh = folder / "hull.msh"
     subprocess.run([sys.executable, "-m", "hullvib.cli", "mesh", "tracked-hull", "--size", "0.4", "--out", str(mesh),
                     "--quiet"], check=True)
     hull = re.sub(r'file = ".*tracked_hull.msh"', 'file = "hull.msh"', (HULL / "hull.toml").read_text())
     assert 'file = "hull.msh"' in hull
     (folder / "hull.toml").write_text(hull)
-    for name in ("suspension.toml", "bump_40kmh_liftoff.toml"):
+    for name in ("hull_structure.toml", "suspension.toml", "bump_40kmh_liftoff.toml"):
         (folder / name).write_text((HULL / name).read_text())
     return folder
 

@@ -20,9 +20,12 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def _modes(tmp_path, size: float | None) -> np.ndarray:
-    # the hull (hull.toml) and its linear tyres (the [[springs]] of model.toml) in one file
-    tyres = open(os.path.join(ROOT, "cases", "tracked_hull", "model.toml")).read().split("[[springs]]", 1)[1]
-    model = open(os.path.join(ROOT, "cases", "tracked_hull", "hull.toml")).read() + "\n[[springs]]" + tyres
+    # the hull (hull.toml, with the repository's hull_structure.toml) and its linear tyres (tyres.toml) in one file
+    hull_dir = os.path.join(ROOT, "cases", "tracked_hull")
+    structure = os.path.join(hull_dir, "hull_structure.toml").replace("\\", "/")
+    model = (open(os.path.join(hull_dir, "hull.toml")).read().replace('include = "hull_structure.toml"', f'include = "{structure}"')
+             + "\n" + open(os.path.join(hull_dir, "tyres.toml")).read())
+    assert structure in model
     if size is not None:
         mesh = tmp_path / f"hull_{size}.msh"
         subprocess.run([sys.executable, "-m", "hullvib.cli", "mesh", "tracked-hull", "--size", str(size), "--out",

@@ -23,3 +23,37 @@ def test_frame_subsets_partition_the_frames_and_offsets_point_inward():
     assert np.allclose(off["roof_stiffeners"], [0, 0, -0.046])
     ys = mesh.points[mesh.cells["line"][mesh.cell_sets["frames_side_left"]["line"]]][:, :, 1]
     assert np.allclose(ys, HALF_WIDTH)
+
+
+def _beams_by_set(case):
+    return {b["set"]: b for b in case.data["beams"]}
+
+
+def test_eccentric_hull_case_places_the_stiffeners_by_the_offset_rule():
+    # cases/tracked_hull/hull_eccentric.toml against hull.toml: the same model but for the stiffeners,
+    # whose offsets are those of stiffener_offsets for the case's own plate thicknesses and bar heights
+    import os
+
+    from hullvib.case import load_case
+
+    root = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "cases", "tracked_hull")
+    mid = load_case(os.path.join(root, "hull.toml"), require_analysis=False)
+    ecc = load_case(os.path.join(root, "hull_eccentric.toml"), require_analysis=False)
+    beams_mid, beams_ecc = _beams_by_set(mid), _beams_by_set(ecc)
+    longitudinals = ("belly_stiffeners", "roof_stiffeners")
+    frame_parts = ("frames_belly", "frames_roof", "frames_side_left", "frames_side_right")
+    assert set(beams_mid) - set(beams_ecc) == {"frames"}
+    assert set(beams_ecc) - set(beams_mid) == set(frame_parts)
+    for name in set(beams_mid) & set(beams_ecc):       # same sections; offsets on the stiffeners only
+        assert beams_ecc[name]["section"] == beams_mid[name]["section"], name
+        assert not np.any(beams_mid[name].get("offset") or [0.0]), name
+        if name not in longitudinals:
+            assert not np.any(beams_ecc[name].get("offset") or [0.0]), name
+    for name in frame_parts:
+        assert beams_ecc[name]["section"] == beams_mid["frames"]["section"], name
+    assert mid.data["shells"] == ecc.data["shells"] and mid.data["masses"] == ecc.data["masses"]
+    thickness = {s["set"]: s["thickness"] for s in ecc.data["shells"]}
+    heights = {name: beams_mid[name]["section"]["h"] for name in longitudinals + ("frames",)}
+    rule = stiffener_offsets(thickness, heights)
+    for name in longitudinals + frame_parts:
+        np.testing.assert_allclose(beams_ecc[name]["offset"], rule[name], rtol=0, atol=1e-12, err_msg=name)

@@ -184,7 +184,8 @@ def coarse_bump(tmp_path_factory):
     mesh = tmp / "hull.msh"
     subprocess.run([sys.executable, "-m", "hullvib.cli", "mesh", "tracked-hull", "--size", "0.4", "--out", str(mesh),
                     "--quiet"], check=True)
-    for name in ("hull.toml", "model.toml"):  # model.toml includes hull.toml, which names the mesh
+    # model.toml includes hull.toml (which names the mesh and includes hull_structure.toml) and tyres.toml
+    for name in ("hull.toml", "hull_structure.toml", "model.toml", "tyres.toml"):
         text = open(os.path.join(ROOT, "cases", "tracked_hull", name)).read()
         (tmp / name).write_text(re.sub(r'file = ".*tracked_hull.msh"', 'file = "hull.msh"', text))
     bump = open(os.path.join(ROOT, "cases", "tracked_hull", "bump_40kmh.toml")).read()
