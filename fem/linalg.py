@@ -819,6 +819,12 @@ def _csr_times_rows(indptr, indices, data, X, bounds, out):
 #: compile it (1.5 s of the default hull's first run)
 PARALLEL_PRODUCT_MIN_NNZ = 2_000_000
 
+#: ... or rows: scipy's product with a column-major block copies the block to row-major and the
+#: result back (passes over n x k doubles that dominate a nearly diagonal matrix's product): the
+#: 1M-DOF hull's lumped mass (1.0e6 non-zeros, 12 columns) 0.100 s against 0.029 s compiled,
+#: the 146k-DOF one's 0.007 s against 0.003 s (the same result to the bit)
+PARALLEL_PRODUCT_MIN_ROWS = 100_000
+
 #: row ranges per thread in :func:`csr_times_block` (equal shares of the non-zeros)
 _ROW_RANGES_PER_THREAD = 8
 
@@ -915,7 +921,8 @@ def assembled(M):
 def csr_times_block(A, X) -> np.ndarray:
     """``A @ X`` for a sparse ``A`` and a block of vectors ``X`` (n, k), column-major result.
 
-    For a CSR ``A`` with at least :data:`PARALLEL_PRODUCT_MIN_NNZ` non-zeros and ``k > 1``, row
+    For a CSR ``A`` with at least :data:`PARALLEL_PRODUCT_MIN_NNZ` non-zeros or
+    :data:`PARALLEL_PRODUCT_MIN_ROWS` rows and ``k > 1``, row
     ranges holding equal shares of the non-zeros are computed on all cores (scipy's product runs on
     one; the distributed masses of a hull, assembled, put most of ``M``'s non-zeros in a few thousand
     rows, so equal row counts would leave one core with nearly all the work). Each entry sums in the order of scipy's (the row's entries in storage order). A
@@ -926,7 +933,7 @@ def csr_times_block(A, X) -> np.ndarray:
         A.add_low_rank_times(A.transpose_low_rank_times(np.asarray(X, dtype=float)), out)
         return out
     if (not (sp.issparse(A) and A.format == "csr") or np.ndim(X) != 2 or X.shape[1] < 2 or _forked_child[0]
-            or A.nnz < PARALLEL_PRODUCT_MIN_NNZ):
+            or (A.nnz < PARALLEL_PRODUCT_MIN_NNZ and A.shape[0] < PARALLEL_PRODUCT_MIN_ROWS)):
         return np.asfortranarray(A @ X)
     Xc = np.asfortranarray(X, dtype=float)
     out = np.empty((A.shape[0], Xc.shape[1]), order="F")

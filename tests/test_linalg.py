@@ -410,17 +410,27 @@ def test_pardiso_cholesky_gives_way_on_indefinite_and_singular_matrices():
     np.testing.assert_allclose(c2.solve(bb), np.linalg.solve(A2.toarray(), bb), rtol=1e-9)
 
 
-def test_csr_times_block_matches_scipy_and_dense(monkeypatch):
-    # the compiled parallel product against scipy's (same summation order: equal to the bit) and a
-    # dense product (1e-14 of the entries' scale); non-CSR inputs and single vectors take scipy's path
+@pytest.mark.parametrize("threshold", ["PARALLEL_PRODUCT_MIN_NNZ", "PARALLEL_PRODUCT_MIN_ROWS"])
+def test_csr_times_block_matches_scipy_and_dense(monkeypatch, threshold):
+    # the compiled parallel product (taken by either size threshold) against scipy's (same summation
+    # order: equal to the bit) and a dense product (1e-14 of the entries' scale); non-CSR inputs and
+    # single vectors take scipy's path
     import hullvib.linalg
     from hullvib.linalg import csr_times_block
 
-    monkeypatch.setattr(hullvib.linalg, "PARALLEL_PRODUCT_MIN_NNZ", 0)  # the compiled kernel at this size
+    monkeypatch.setattr(hullvib.linalg, threshold, 0)  # the compiled kernel at this size
+    kernel, calls = hullvib.linalg._csr_times_rows, []
+
+    def counted(*args):
+        calls.append(1)
+        return kernel(*args)
+
+    monkeypatch.setattr(hullvib.linalg, "_csr_times_rows", counted)
 
     A = random_symmetric(300, 0.05, 3).tocsr()
     X = np.asfortranarray(np.random.default_rng(2).standard_normal((300, 7)))
     Y = csr_times_block(A, X)
+    assert calls == [1]
     assert Y.flags.f_contiguous and Y.shape == (300, 7)
     np.testing.assert_array_equal(Y, A @ X)
     np.testing.assert_allclose(Y, A.toarray() @ X, rtol=0, atol=1e-14 * (abs(A).toarray() @ abs(X)).max())
