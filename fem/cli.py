@@ -221,7 +221,7 @@ def cmd_run(args) -> int:
     from .prepare import model_summary, prepare  # heavy imports only once the case file is valid
     from .warmup import compile_notice
 
-    compile_notice(case.data["analysis"]["type"])
+    compile_notice(case.data["analysis"]["type"], quiet=args.quiet)
 
     kind = case.data["analysis"]["type"]
     prep = prepare(case)
@@ -285,7 +285,7 @@ def cmd_info(args) -> int:
     case = load_case(args.case, require_analysis=False)
     from .warmup import compile_notice
 
-    compile_notice("static")  # the assembly kernels
+    compile_notice("static", quiet=args.quiet)  # the assembly kernels
     prep = prepare(case)
     if case.data["analysis"]["type"] == "transient":
         from .transient import build_transient_setup
@@ -366,7 +366,7 @@ def cmd_animate(args) -> int:
 def cmd_warmup(args) -> int:
     from .warmup import compile_notice, warmup
 
-    compile_notice("warmup")
+    compile_notice("warmup", quiet=getattr(args, "quiet", False))
     _say(args, "compiling (or loading) every numerical kernel:")
     seconds = warmup(quiet=getattr(args, "quiet", False))
     _say(args, f"kernels cached in {seconds:.1f} s")

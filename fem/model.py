@@ -293,7 +293,8 @@ def build_model(case: Case, mesh: Mesh) -> Model:
     if "quad" in groups and np.any(groups["quad"].props.get("formulation", 0) == 1):
         from .elements.mitc4 import shell_nodal_directors   # MITC4+ quads: directors shared across the mesh
 
-        groups["quad"].props["directors"] = shell_nodal_directors(mesh.points, groups["quad"].conn)
+        groups["quad"].props["directors"] = shell_nodal_directors(mesh.points, groups["quad"].conn,
+                                                                  crease_angle=case.data["mesh"]["crease_angle"])
 
     # masses
     point_mass = [np.zeros((n_mesh, 6))]

@@ -175,6 +175,13 @@ class MeshTable(Table):
                        "the mesh, with sets named by property or element id (`PSHELL_10`, `PBEAM_5`, `CONM2_7`, "
                        "`RBE2_12`, `SPC_123456`), and its properties, masses, links, supports and gravity are case "
                        "entries that this file's entries for the same set (or material) override key by key.")
+    crease_angle: float = _field("Nodal directors of `\"mitc4+\"` shells: at a node, the quads whose normals lie "
+                                 "within this angle of an element's own share its director (the mesh's surface "
+                                 "normal there); a fold or junction steeper than it keeps each side's own normal "
+                                 "(as Nastran's PARAM,SNORM). Coarse meshes of curved shells need it above the "
+                                 "angle between neighbouring elements (22.5 degrees for 4 elements on a quarter "
+                                 "circle, more where the mesh is graded); the tracked hull's plates meet at 38 "
+                                 "degrees and more. In (0, 180).", 30.0, units="degree", gt=0, lt=180)
 
 
 class Material(Table):

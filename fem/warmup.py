@@ -27,19 +27,20 @@ import tomllib
 #: rough compile time of the kernels a command needs the first time (2-core machine), s
 COMPILE_ESTIMATE_S = {"static": 15, "modal": 15, "transient": 25, "warmup": 50}
 
-_notice = {"printed": False, "estimate": 15, "registered": False}
+_notice = {"printed": False, "estimate": 15, "registered": False, "quiet": False}
 
 
-def compile_notice(kind: str = "modal") -> None:
+def compile_notice(kind: str = "modal", quiet: bool = False) -> None:
     """Print the one-line notice on stderr when a kernel is compiled rather than loaded from the cache.
 
-    ``kind`` (``static``, ``modal``, ``transient``, ``warmup``) picks the time estimate printed.
+    ``kind`` (``static``, ``modal``, ``transient``, ``warmup``) picks the time estimate printed;
+    ``quiet`` (the command's ``-q``) prints nothing.
     """
     from numba.core import event
 
     class CompileNotice(event.Listener):
         def on_start(self, ev) -> None:
-            if not _notice["printed"]:
+            if not _notice["printed"] and not _notice["quiet"]:
                 _notice["printed"] = True
                 print(f"hullvib: compiling numerical kernels (first run only, ~{_notice['estimate']} s; "
                       "`hullvib warmup` compiles them all)", file=sys.stderr, flush=True)
@@ -48,6 +49,7 @@ def compile_notice(kind: str = "modal") -> None:
             pass
 
     _notice["estimate"] = COMPILE_ESTIMATE_S.get(kind, 30)
+    _notice["quiet"] = bool(quiet)
     if not _notice["registered"]:
         event.register("numba:compile", CompileNotice())
         _notice["registered"] = True

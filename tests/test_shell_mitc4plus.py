@@ -357,3 +357,84 @@ def test_nodal_directors_at_free_edges_converge_at_second_order():
 
     w8, w16 = worst(8), worst(16)
     assert w16 < 0.1 and w8 / w16 > 3.5
+
+
+# ------------------------------------------------------------------ crease angle (case key mesh.crease_angle)
+def _folded_plate(kink_deg: float):
+    """Two flat 2x1-quad plates meeting along x = 0 (the line of nodes 2, 7) at ``kink_deg``:
+    z = 0 for x <= 0, the x > 0 half turned about the y axis."""
+    a = np.radians(kink_deg)
+    xs = np.array([-1.0, -0.5, 0.0, 0.5, 1.0])
+    pts = []
+    for y in (0.0, 1.0):
+        for x in xs:
+            pts.append([x * np.cos(a), y, x * np.sin(a)] if x > 0 else [x, y, 0.0])
+    conn = np.array([[i, i + 1, i + 6, i + 5] for i in range(4)])
+    right_normal = np.array([-np.sin(a), 0.0, np.cos(a)])
+    return np.array(pts), conn, right_normal
+
+
+def test_crease_angle_decides_whether_a_fold_shares_its_directors():
+    # a 35-degree fold: below a 40-degree crease angle the quads on both sides share one director at
+    # the fold's nodes; above a 30-degree one each side keeps its own plane's normal (exactly: the
+    # quadric fit of a flat side is the plane)
+    X, conn, right = _folded_plate(35.0)
+    kept = shell_nodal_directors(X, conn, crease_angle=30.0)
+    shared = shell_nodal_directors(X, conn, crease_angle=40.0)
+    # element 1 (left of the fold) has the fold's nodes 2 and 7 as corners 1 and 2; element 2 as 0 and 3
+    for left_corner, right_corner in ((1, 0), (2, 3)):
+        np.testing.assert_allclose(kept[1, left_corner], [0.0, 0.0, 1.0], atol=1e-12)
+        np.testing.assert_allclose(kept[2, right_corner], right, atol=1e-12)
+        d_left, d_right = shared[1, left_corner], shared[2, right_corner]
+        np.testing.assert_allclose(d_left, d_right, atol=1e-12)
+        # strictly between the two planes' normals
+        assert d_left @ [0.0, 0.0, 1.0] < 1.0 - 1e-3 and d_left @ right < 1.0 - 1e-3
+    # away from the fold both give each plate's normal
+    np.testing.assert_allclose(shared[0, 0], [0.0, 0.0, 1.0], atol=1e-12)
+    np.testing.assert_allclose(shared[3, 1], right, atol=1e-12)
+
+
+def test_crease_angle_case_key_reaches_the_directors_and_is_checked(tmp_path):
+    from conftest import run_cli, write_case, write_mesh
+    from hullvib.mesh import read_mesh
+    from hullvib.model import build_model
+
+    X, conn, _ = _folded_plate(35.0)
+    write_mesh(tmp_path / "fold.msh", X, {"quad": conn}, cell_sets={"plate": {"quad": np.arange(4)}},
+               node_sets={"edge": np.array([0, 5])})
+    text = """[mesh]
+file = "fold.msh"
+{crease}
+[materials.steel]
+E = 210e9
+nu = 0.3
+rho = 7850.0
+
+[[shells]]
+set = "plate"
+material = "steel"
+thickness = 0.01
+formulation = "mitc4+"
+
+[[supports]]
+nodes = "edge"
+fix = "all"
+
+[analysis]
+type = "modal"
+modes = 2
+"""
+    directors = {}
+    for angle in (30.0, 40.0):
+        path = write_case(tmp_path / f"fold_{angle:.0f}.toml", text.format(crease=f"crease_angle = {angle}"))
+        case = load_case(path)
+        model = build_model(case, read_mesh(case.resolve("mesh.file", case.data["mesh"]["file"])))
+        directors[angle] = model.groups["quad"].props["directors"]
+    np.testing.assert_allclose(directors[30.0], shell_nodal_directors(X, conn, crease_angle=30.0), atol=1e-14)
+    np.testing.assert_allclose(directors[40.0], shell_nodal_directors(X, conn, crease_angle=40.0), atol=1e-14)
+    assert load_case(write_case(tmp_path / "default.toml", text.format(crease=""))).data["mesh"]["crease_angle"] == 30.0
+    bad = write_case(tmp_path / "bad.toml", text.format(crease="crease_angle = 180"))
+    proc = run_cli("run", bad, "--out", tmp_path / "out")
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert "mesh.crease_angle" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists()

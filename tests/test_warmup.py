@@ -45,6 +45,16 @@ def test_notice_once_on_compile_and_silent_on_cache_load(tmp_path):
     assert "hullvib:" not in second.stderr
 
 
+def test_notice_silent_with_quiet(tmp_path):
+    # -q: nothing but warnings and errors, also when kernels are compiled
+    (tmp_path / "tiny_kernel.py").write_text(KERNEL_MODULE)
+    script = SCRIPT.replace('compile_notice("modal")', 'compile_notice("modal", quiet=True)')
+    assert script != SCRIPT
+    proc = subprocess.run([sys.executable, "-c", script, str(tmp_path)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert "hullvib:" not in proc.stderr
+
+
 def test_warmup_plan_covers_every_analysis_path(tmp_path):
     runs = warmup.warmup_cases(str(REPO / "cases"), str(tmp_path / "coarse.msh"))
     analyses = [(d["analysis"].get("type", "transient"), d["analysis"].get("method")) for _, d, _ in runs]
