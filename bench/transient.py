@@ -32,7 +32,7 @@ def main() -> None:
     a = ap.parse_args()
     hull_dir = os.path.join(ROOT, "cases", "tracked_hull")
     hull = open(os.path.join(hull_dir, "hull.toml")).read()
-    bump = open(os.path.join(ROOT, "cases", "tracked_hull", "bump_40kmh.toml")).read()
+    bump = open(os.path.join(hull_dir, "bump_40kmh.toml")).read()
     bump = bump.replace("pvd_every = 20", "pvd_every = 0")
     print(f"{'mesh':>8} {'DOFs':>8} {'method':>7} {'wall s':>7} {'integr s':>8} {'steps/s':>8} {'peak GiB':>8}")
     with tempfile.TemporaryDirectory() as tmp:

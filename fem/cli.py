@@ -366,9 +366,9 @@ def cmd_animate(args) -> int:
 def cmd_warmup(args) -> int:
     from .warmup import compile_notice, warmup
 
-    compile_notice("warmup", quiet=getattr(args, "quiet", False))
+    compile_notice("warmup", quiet=args.quiet)
     _say(args, "compiling (or loading) every numerical kernel:")
-    seconds = warmup(quiet=getattr(args, "quiet", False))
+    seconds = warmup(quiet=args.quiet)
     _say(args, f"kernels cached in {seconds:.1f} s")
     return 0
 

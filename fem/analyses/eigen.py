@@ -796,8 +796,9 @@ def eigen_lanczos(K, M, nmodes: int, shift: float | None = None, solver: str = "
     After Grimes, Lewis & Simon (SIAM J. Matrix Anal. Appl. 15 (1994) 228-272):
 
     1. ``K - sigma_1 M`` is factorised at the starting shift (default :func:`default_shift`, below the
-       spectrum; with PARDISO as an ``L D L^T``, like the upper shift) and block Lanczos runs until every wanted Ritz pair has a relative residual below
-       ``move_tol``; the pairs already at ``tol`` are locked.
+       spectrum; with PARDISO as an ``L D L^T``, like the upper shift) and block Lanczos runs until
+       every wanted Ritz pair has a relative residual below ``move_tol``; the pairs already at
+       ``tol`` are locked.
     2. The second shift ``sigma_2`` is placed just above the highest wanted Ritz value (Ritz values
        bound the eigenvalues from above, so all wanted eigenvalues lie below it) and factorised with
        an ``L D L^T`` (PARDISO: the first factor's ordering and symbolic analysis). Its
