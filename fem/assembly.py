@@ -186,7 +186,12 @@ def assemble_node_blocks(dof_maps, matrices, ndof) -> sp.csr_matrix:
     if not dof_maps:
         return sp.csr_matrix((ndof, ndof))
     keys, inverse = block_pattern(dof_maps, ndof // DOFS_PER_NODE)
-    return blocks_to_csr(keys, fill_blocks(dof_maps, matrices, len(keys), inverse), ndof)
+    A = blocks_to_csr(keys, fill_blocks(dof_maps, matrices, len(keys), inverse), ndof)
+    # the 6x6 blocks hold exact zeros wherever DOFs do not couple (a plate along the axes couples
+    # no membrane to bending DOFs: 46 % of the tracked hull's entries); dropped in place, in one
+    # pass, they cost nothing later (the 1M-DOF hull's K: 54.5M entries, 28.7M without them)
+    A.eliminate_zeros()
+    return A
 
 
 @njit(cache=True, parallel=True)

@@ -934,6 +934,34 @@ class SparsePlusLowRank:
         return (row == 0) & (np.diff(self.W.tocsr().indptr) == 0)
 
 
+#: non-zeros taken at a time by :func:`abs_row_sums` (8 MB of values)
+_ROW_SUM_CHUNK = 1 << 20
+
+
+def abs_row_sums(A) -> np.ndarray:
+    """(n,) sums of ``|A_ij|`` over each row of a sparse ``A``, a chunk of rows at a time.
+
+    ``abs(A).sum(axis=1)`` copies the whole matrix first: for the 1M-DOF hull's stiffness (28.6M
+    non-zeros) 0.34 GB of memory touched for the first time, which costs this VM more than the sum
+    (docs/performance.md, "Memory reused").
+    """
+    A = sp.csr_matrix(A)
+    n = A.shape[0]
+    out = np.zeros(n)
+    indptr = A.indptr
+    r0 = 0
+    while r0 < n:
+        # rows up to the chunk's worth of non-zeros (at least one row)
+        r1 = max(r0 + 1, int(np.searchsorted(indptr, indptr[r0] + _ROW_SUM_CHUNK, side="right")) - 1)
+        r1 = min(r1, n)
+        a, b = indptr[r0], indptr[r1]
+        if b > a:
+            rows = np.repeat(np.arange(r1 - r0), np.diff(indptr[r0:r1 + 1]))
+            out[r0:r1] = np.bincount(rows, weights=np.abs(A.data[a:b]), minlength=r1 - r0)
+        r0 = r1
+    return out
+
+
 def assembled(M):
     """``M`` as a sparse matrix: a :class:`SparsePlusLowRank` summed, anything else as given."""
     return M.tocsr() if isinstance(M, SparsePlusLowRank) else M
@@ -995,11 +1023,11 @@ class ShiftedPencil:
     def abs_row_sum_bounds(self) -> tuple[float, float]:
         """(max row sum of |K|, of |M|) (an upper bound for ``M = S + W W^T``): the infinity norms a
         backward error is measured against."""
-        k = float(abs(self.K).sum(axis=1).max())
+        k = float(abs_row_sums(self.K).max())
         if self.low_rank is None:
-            return k, float(abs(self.M).sum(axis=1).max())
+            return k, float(abs_row_sums(self.M).max())
         absW = abs(self.low_rank)
-        m = (abs(self.M.sparse).sum(axis=1).max() + (absW @ (absW.T @ np.ones(absW.shape[0]))).max())
+        m = (abs_row_sums(self.M.sparse).max() + (absW @ (absW.T @ np.ones(absW.shape[0]))).max())
         return k, float(m)
 
     def assembled(self) -> "ShiftedPencil":

@@ -468,3 +468,18 @@ def test_csr_times_block_in_a_forked_child(monkeypatch):
     with ctx.Pool(1) as pool:
         Y = pool.apply_async(csr_times_block, (A, X)).get(timeout=60)
     np.testing.assert_array_equal(Y, A @ X)
+
+
+@pytest.mark.parametrize("chunk", [1, 7, 1 << 20])
+def test_abs_row_sums_match_the_dense_row_sums(monkeypatch, chunk):
+    # reference: numpy's sums of |A_ij| over the rows of the dense matrix; chunks smaller than a
+    # row, across rows and holding the whole matrix, and empty rows at the start, middle and end
+    import hullvib.linalg as linalg
+
+    monkeypatch.setattr(linalg, "_ROW_SUM_CHUNK", chunk)
+    rng = np.random.default_rng(3)
+    D = rng.standard_normal((40, 30)) * (rng.random((40, 30)) < 0.3)
+    D[[0, 17, 18, 39]] = 0.0
+    D[5] = rng.standard_normal(30)                  # a full row, longer than the small chunks
+    got = linalg.abs_row_sums(sp.csr_matrix(D))
+    np.testing.assert_allclose(got, np.abs(D).sum(axis=1), rtol=1e-14, atol=0.0)
