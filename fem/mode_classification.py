@@ -52,14 +52,15 @@ def classify_modes(model, M, phi: np.ndarray, omega2: np.ndarray, cg, rigid_thre
     Mrr = R.T @ (M @ R)
     a = np.linalg.lstsq(Mrr, gamma.T, rcond=None)[0]     # (6, n)
     fit_energy = np.einsum("in,ij,jn->n", a, Mrr, a)
-    mode_energy = np.einsum("in,in->n", phi, M @ phi)
+    M_phi = M @ phi
+    mode_energy = np.einsum("in,in->n", phi, M_phi)
     rho = fit_energy / np.where(mode_energy > 0, mode_energy, 1.0)
     share = (a**2) * np.diag(Mrr)[:, None]
     direction = np.argmax(share, axis=0)
     fmax = np.sqrt(np.abs(omega2).max()) if len(omega2) else 1.0
     zero = np.sqrt(np.abs(omega2)) <= max(1e-6 * fmax, 2 * np.pi * 1e-4)
     strain = strain_energy_by_set(model, phi) if model.element_sets else np.zeros((0, len(omega2)))
-    kinetic = kinetic_energy_by_set(model, phi, M)
+    kinetic = kinetic_energy_by_set(model, phi, M, M_phi)
     structural = {int(s) for kind in ("beam", "quad", "tria") if kind in model.groups
                   for s in np.unique(model.groups[kind].set_id)}
     kinds = []

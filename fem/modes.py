@@ -11,11 +11,19 @@ from .assembly import element_dof_map
 from .elements.kinds import ELEMENT_KINDS
 
 
-def strain_energy_by_set(model, phi: np.ndarray, chunk: int = 50_000) -> np.ndarray:
+#: bytes of the largest temporary a chunk of elements makes in :func:`strain_energy_by_set`: under
+#: glibc's 32 MB ceiling for blocks it maps afresh, so every chunk reuses the memory of the one
+#: before (new memory costs this VM 1-4 s a GiB: docs/performance.md, "Memory reused"). At 1M
+#: DOFs and 25 modes 4,000-element chunks took 2.0-2.5 s against 5.7-6.1 s for 50,000
+ENERGY_CHUNK_BYTES = 16 * 2**20
+
+
+def strain_energy_by_set(model, phi: np.ndarray, chunk: int | None = None) -> np.ndarray:
     """(nsets, n) strain energy 1/2 phi^T K_e phi summed per element set, for each mode.
 
     Element stiffnesses from the kinds with strain energy in :data:`hullvib.elements.kinds.ELEMENT_KINDS`,
-    ``chunk`` elements at a time.
+    ``chunk`` elements at a time (default: as many as keep each temporary within
+    :data:`ENERGY_CHUNK_BYTES`).
     """
     nmodes = phi.shape[1]
     energy = np.zeros((len(model.element_sets), nmodes))
@@ -24,8 +32,10 @@ def strain_energy_by_set(model, phi: np.ndarray, chunk: int = 50_000) -> np.ndar
         spec = ELEMENT_KINDS.get(kind)
         if spec is None or not spec.strain_energy:
             continue
-        for s in range(0, g.n, chunk):
-            sl = slice(s, min(s + chunk, g.n))
+        nd = 6 * g.conn.shape[1]
+        step = chunk or max(1, ENERGY_CHUNK_BYTES // (8 * nd * max(nd, nmodes)))
+        for s in range(0, g.n, step):
+            sl = slice(s, min(s + step, g.n))
             conn = g.conn[sl]
             ke = spec.stiffness(P[conn], {k: v[sl] for k, v in g.props.items()})
             ue = phi[element_dof_map(conn)]              # (ne, nd, n)
@@ -59,12 +69,13 @@ def node_owner_set(model) -> np.ndarray:
     return owner
 
 
-def kinetic_energy_by_set(model, phi: np.ndarray, M) -> np.ndarray:
-    """(nsets, n) kinetic-energy shares phi_i (M phi)_i summed over the nodes attributed to each set."""
+def kinetic_energy_by_set(model, phi: np.ndarray, M, M_phi: np.ndarray | None = None) -> np.ndarray:
+    """(nsets, n) kinetic-energy shares phi_i (M phi)_i summed over the nodes attributed to each set
+    (``M_phi``: ``M @ phi`` when the caller has it)."""
     nsets = len(model.element_sets)
     if nsets == 0:
         return np.zeros((0, phi.shape[1]))
-    nodal = (phi * (M @ phi)).reshape(model.n_nodes, 6, -1).sum(axis=1)   # (nn, n)
+    nodal = (phi * (M @ phi if M_phi is None else M_phi)).reshape(model.n_nodes, 6, -1).sum(axis=1)   # (nn, n)
     owner = node_owner_set(model)
     keep = owner >= 0
     out = np.zeros((nsets, phi.shape[1]))

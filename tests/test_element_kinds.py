@@ -96,4 +96,6 @@ def test_rigid_motion_has_no_strain_energy_and_no_element_forces():
                 assert np.abs(arr).max() < 1e-10 * scale * umax, (kind, name)
     # cross-check (the code against itself): the per-set energies add up to 1/2 u^T K u
     v = np.random.default_rng(0).normal(size=(model.ndof, 2))
-    assert np.allclose(strain_energy_by_set(model, v).sum(axis=0), 0.5 * np.einsum("in,in->n", v, K @ v), rtol=1e-10)
+    for chunk in (None, 1, 3):  # the default memory-sized chunks, one element and three at a time
+        assert np.allclose(strain_energy_by_set(model, v, chunk=chunk).sum(axis=0),
+                           0.5 * np.einsum("in,in->n", v, K @ v), rtol=1e-10)
