@@ -1057,7 +1057,9 @@ class LowRankShiftedFactorization(Factorization):
 
         (A - sigma W W^T)^-1 B = A^-1 B + Z C^-1 Z^T B,   Z = A^-1 W,   C = I / sigma - W^T Z  (r x r),
 
-    with ``Z`` computed once (``r`` solves). The inertia follows from the bordered matrix
+    with ``Z`` computed once (``r`` solves, in one block with the check's right-hand side below;
+    ``block``: a column-major ``n x (r + 1)`` array to compute them in, e.g. the block of the factor
+    this one replaces). The inertia follows from the bordered matrix
     ``[[A, W], [W^T, I / sigma]]``, whose two Schur complements are ``C`` and ``K - sigma M``
     (Haynsworth, Linear Algebra Appl. 1 (1968) 73-81)::
 
@@ -1074,13 +1076,27 @@ class LowRankShiftedFactorization(Factorization):
         ``C`` is singular: the shift is an eigenvalue.
     """
 
-    def __init__(self, base: Factorization, pencil: "ShiftedPencil", sigma: float, seed: int = 0):
+    def __init__(self, base: Factorization, pencil: "ShiftedPencil", sigma: float, seed: int = 0,
+                 block: np.ndarray | None = None):
         super().__init__(base.n)
         self.base, self.sigma, self.name = base, float(sigma), base.name
         self._mass = pencil.M
         W = pencil.low_rank
         r = W.shape[1]
-        Z = np.asfortranarray(base.solve_columns(W.toarray(order="F")))
+        # the columns of W and a random right-hand side for the backward-error check, solved as one
+        # block (the 1M-DOF hull: 2.0-2.7 s for 36 columns, 0.5 s for one more on its own); a block
+        # handed on keeps this VM from touching 0.3 GB of new memory at each shift
+        shape = (self.n, r + 1)
+        B = np.empty(shape, order="F")
+        B[:, :r] = W.toarray()
+        b = np.random.default_rng(seed).standard_normal(self.n)
+        B[:, r] = b
+        fits = (block is not None and block.shape == shape and block.dtype == np.float64
+                and block.flags.f_contiguous and block.flags.writeable)
+        Y = np.asfortranarray(base.solve_columns(B, out=block if fits else None))
+        del B
+        self._block = Y
+        Z = Y[:, :r]
         C = np.eye(r) / sigma - self._mass.transpose_low_rank_times(Z)
         lam, Q = sla.eigh(0.5 * (C + C.T))
         scale = float(np.abs(lam).max())
@@ -1092,8 +1108,8 @@ class LowRankShiftedFactorization(Factorization):
         self._neg = None if neg is None else int(neg) + int(np.count_nonzero(lam < 0.0)) - (r if sigma < 0.0 else 0)
         # backward error of one solve with a random right-hand side (a singular A passes a test
         # confined to the range of W: its null space is missed there)
-        b = np.random.default_rng(seed).standard_normal(self.n)
-        x = self.solve(b)
+        y = Y[:, r]
+        x = y + Z @ (self._Cinv @ self._mass.transpose_low_rank_times(y))
         res = pencil.K @ x - sigma * (pencil.M @ x) - b
         norm_k, norm_m = pencil.abs_row_sum_bounds
         norm_a = norm_k + abs(sigma) * norm_m
@@ -1134,15 +1150,19 @@ def factorize_shifted(pencil: ShiftedPencil, sigma: float, solver: str = "auto",
     the assembled matrix through :func:`factorize`.
 
     A pencil whose ``M`` is a :class:`SparsePlusLowRank` ``S + W W^T`` factorises ``K - sigma S``
-    and applies the low-rank update (:class:`LowRankShiftedFactorization`). When ``K - sigma S`` is
-    singular, or the update fails its accuracy test, the assembled ``K - sigma M`` is factorised.
+    and applies the low-rank update (:class:`LowRankShiftedFactorization`; the block of a PARDISO-based
+    ``previous`` passes to it as well). When ``K - sigma S`` is singular, or the update fails its
+    accuracy test, the assembled ``K - sigma M`` is factorised.
 
     Raises
     ------
     ModelError
         The shifted matrix is singular (a shift on an eigenvalue).
     """
+    block = None
     if isinstance(previous, LowRankShiftedFactorization):
+        if isinstance(previous.base, _PardisoFactorization):  # handed on: its block is reused too
+            block, previous._block, previous._Z = previous._block, None, None
         previous = previous.base
     if pencil.low_rank is None or sigma == 0.0:
         return _factorize_pencil(pencil, sigma, solver, positive_definite, previous)
@@ -1152,7 +1172,7 @@ def factorize_shifted(pencil: ShiftedPencil, sigma: float, solver: str = "auto",
     except ModelError:  # K - sigma S singular; K - sigma M need not be
         base = None
     if base is not None:
-        fact = LowRankShiftedFactorization(base, pencil, sigma)
+        fact = LowRankShiftedFactorization(base, pencil, sigma, block=block)
         if fact.accurate:
             fact.analysis_seconds = getattr(base, "analysis_seconds", None)
             fact.seconds = time.perf_counter() - t0

@@ -102,6 +102,31 @@ def test_updated_factor_solves_and_counts_like_dense_lapack(solver, where):
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
+def test_factor_at_a_second_shift_from_the_first_solves_and_counts_like_dense_lapack(solver):
+    # the eigensolver's path: the factor at the upper shift made from (and replacing) the lower one
+    K, S, W = _problem()
+    M = S + W @ W.T
+    lam = sla.eigh(K.toarray(), M.toarray(), eigvals_only=True)  # reference: LAPACK
+    pencil = ShiftedPencil(K, SparsePlusLowRank(S, W))
+    first = factorize_shifted(pencil, -0.05 * lam[1], solver=solver, positive_definite=True)
+    first_block = first._block
+    sigma = 0.5 * (lam[12] + lam[13])
+    fact = factorize_shifted(pencil, sigma, solver=solver, positive_definite=False, previous=first)
+    assert isinstance(fact, LowRankShiftedFactorization)
+    assert fact.backward_error < 1e-13
+    if solver == "pardiso":  # the first factor was handed on, its block with it
+        assert np.shares_memory(fact._block, first_block)
+    A = (K - sigma * M).toarray()
+    B = np.random.default_rng(2).standard_normal((K.shape[0], 3))
+    x_ref = np.linalg.solve(A, B)
+    tol = 100 * np.finfo(float).eps * np.linalg.cond(A)
+    np.testing.assert_allclose(fact.solve_columns(B), x_ref, rtol=0, atol=tol * np.abs(x_ref).max())
+    count = fact.negative_pivot_count()
+    if count is not None or solver != "superlu":
+        assert count == 13
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
 def test_singular_sparse_part_falls_back_to_the_assembled_pencil(solver):
     # DOFs 0-9: a chain of unit springs with no mass of its own and no other support (null vector
     # (1, ..., 1) of K), whose whole mass is in W. K - sigma S is singular for sigma < 0, K - sigma M
