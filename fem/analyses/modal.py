@@ -146,7 +146,9 @@ def run_modal(prep):
                              "install scikit-sparse (CHOLMOD) or set sturm_check = false"}
         timings["sturm_check"] = time.perf_counter() - t2
         summary["sturm_check"] = sc
+    t3 = time.perf_counter()
     table = classify_modes(model, prep.M, phi_full, omega2, prep.massprops.cg)
+    timings["classification"] = time.perf_counter() - t3
     summary["kinds"] = list(table["kind"])
     return ModalResult(frequencies_hz=freq, omega2=omega2, shapes=shapes, method=opt["method"], solver=solver_name,
                        table=frozen_mapping(table), summary=frozen_mapping(summary), case=case_info(prep),
