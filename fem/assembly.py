@@ -159,16 +159,32 @@ def fill_blocks(dof_maps, matrices, n_blocks: int, inverse) -> np.ndarray:
 
 
 def blocks_to_csr(keys, data, ndof: int) -> sp.csr_matrix:
-    """CSR matrix (sorted indices) from sorted block keys and their (nb, 6, 6) values."""
+    """CSR matrix (sorted indices) from sorted block keys and their (nb, 6, 6) values.
+
+    Exact zeros are left out, but not on the diagonal: the 6x6 blocks hold zeros wherever two DOFs
+    do not couple (a plate along the axes couples no membrane to bending DOFs: 46 % of the tracked
+    hull's entries; the 1M-DOF hull's K 28.7M entries instead of 54.5M), and PARDISO wants every
+    diagonal entry of a symmetric matrix stored.
+    """
     nn = ndof // DOFS_PER_NODE
     block_ptr = np.zeros(nn + 1, dtype=np.int64)
     np.cumsum(np.bincount(keys // nn, minlength=nn), out=block_ptr[1:])
-    nnz = 36 * len(keys)
+    block_col = keys % nn
+    # entries kept per CSR row: the non-zeros of its 6 columns in each block of its block row, and
+    # its diagonal entry (in the block on the diagonal, one per node)
+    kept = (data != 0.0).sum(axis=2)                                  # (nb, 6)
+    diagonal_blocks = np.flatnonzero(block_col == keys // nn)
+    kept[diagonal_blocks] += np.diagonal(data[diagonal_blocks], axis1=1, axis2=2) == 0.0
+    counts = np.zeros((nn, DOFS_PER_NODE), dtype=np.int64)
+    rows_with_blocks = np.flatnonzero(np.diff(block_ptr))
+    counts[rows_with_blocks] = np.add.reduceat(kept, block_ptr[rows_with_blocks], axis=0)
+    nnz = int(counts.sum())
     itype = np.int32 if max(nnz, ndof) < 2**31 - 1 else np.int64
     indptr = np.zeros(ndof + 1, dtype=itype)
+    np.cumsum(counts.ravel(), out=indptr[1:])
     indices = np.empty(nnz, dtype=itype)
     values = np.empty(nnz)
-    _blocks_to_csr(block_ptr, keys % nn, data, indptr, indices, values)
+    _blocks_to_csr(block_ptr, block_col, data, indptr, indices, values)
     K = sp.csr_matrix((values, indices, indptr), shape=(ndof, ndof), copy=False)
     K.has_sorted_indices = True
     return K
@@ -186,31 +202,28 @@ def assemble_node_blocks(dof_maps, matrices, ndof) -> sp.csr_matrix:
     if not dof_maps:
         return sp.csr_matrix((ndof, ndof))
     keys, inverse = block_pattern(dof_maps, ndof // DOFS_PER_NODE)
-    A = blocks_to_csr(keys, fill_blocks(dof_maps, matrices, len(keys), inverse), ndof)
-    # the 6x6 blocks hold exact zeros wherever DOFs do not couple (a plate along the axes couples
-    # no membrane to bending DOFs: 46 % of the tracked hull's entries); dropped in place, in one
-    # pass, they cost nothing later (the 1M-DOF hull's K: 54.5M entries, 28.7M without them)
-    A.eliminate_zeros()
-    return A
+    return blocks_to_csr(keys, fill_blocks(dof_maps, matrices, len(keys), inverse), ndof)
 
 
 @njit(cache=True, parallel=True)
 def _blocks_to_csr(block_ptr, block_col, data, indptr, indices, values):
-    """Expand a 6x6-block row structure (sorted block columns per block row) into CSR arrays (in place).
+    """Expand a 6x6-block row structure (sorted block columns per block row) into CSR arrays (in place),
+    leaving out exact zeros off the diagonal.
 
-    Block row r with nb_r blocks owns CSR entries 36 block_ptr[r] ... 36 block_ptr[r + 1], row a of
-    it starting at 36 block_ptr[r] + 6 a nb_r: every block row is filled independently.
+    ``indptr`` holds the row starts (the kept entries counted by :func:`blocks_to_csr`): every block
+    row is filled independently.
     """
     nbr = block_ptr.shape[0] - 1
     for r in prange(nbr):
         b0, b1 = block_ptr[r], block_ptr[r + 1]
-        nb = b1 - b0
         for a in range(6):
-            pos = 36 * b0 + 6 * a * nb
-            indptr[6 * r + a + 1] = pos + 6 * nb
+            pos = indptr[6 * r + a]
             for b in range(b0, b1):
                 c0 = 6 * block_col[b]
+                diagonal_block = block_col[b] == r
                 for c in range(6):
-                    indices[pos] = c0 + c
-                    values[pos] = data[b, a, c]
-                    pos += 1
+                    v = data[b, a, c]
+                    if v != 0.0 or (diagonal_block and c == a):
+                        indices[pos] = c0 + c
+                        values[pos] = v
+                        pos += 1
