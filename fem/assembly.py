@@ -199,31 +199,32 @@ def assemble_node_blocks(dof_maps, matrices, ndof) -> sp.csr_matrix:
     return blocks_to_csr(keys, fill_blocks(dof_maps, matrices, len(keys), inverse), ndof)
 
 
+@njit(cache=True)
+def _kept(value, diagonal_block, a, c):
+    """Whether entry (a, c) of a 6x6 block goes into the CSR matrix: a non-zero, or a diagonal entry."""
+    return value != 0.0 or (diagonal_block and c == a)
+
+
 @njit(cache=True, parallel=True)
 def _csr_row_counts(block_ptr, block_col, data, counts):
-    """Entries of each CSR row that :func:`_blocks_to_csr` keeps: the non-zeros of the row's 6
-    columns in every block of its block row, and its diagonal entry (numpy's count of the same took
-    0.3 s at 1M DOFs, this 0.03 s)."""
+    """Entries of each CSR row that :func:`_blocks_to_csr` keeps (:func:`_kept`; numpy's count of the
+    same took 0.3 s at 1M DOFs, this 0.06-0.19 s)."""
     nbr = block_ptr.shape[0] - 1
     for r in prange(nbr):
-        d = -1
-        for b in range(block_ptr[r], block_ptr[r + 1]):
-            if block_col[b] == r:
-                d = b
         for a in range(6):
             c = 0
             for b in range(block_ptr[r], block_ptr[r + 1]):
+                diagonal_block = block_col[b] == r
                 for j in range(6):
-                    c += data[b, a, j] != 0.0        # no branch: zeros fall at random
-            if d >= 0 and data[d, a, a] == 0.0:
-                c += 1
+                    if _kept(data[b, a, j], diagonal_block, a, j):
+                        c += 1
             counts[6 * r + a] = c
 
 
 @njit(cache=True, parallel=True)
 def _blocks_to_csr(block_ptr, block_col, data, indptr, indices, values):
     """Expand a 6x6-block row structure (sorted block columns per block row) into CSR arrays (in place),
-    leaving out exact zeros off the diagonal.
+    the entries :func:`_kept` only.
 
     ``indptr`` holds the row starts (from :func:`_csr_row_counts`): every block row is filled
     independently.
@@ -238,7 +239,7 @@ def _blocks_to_csr(block_ptr, block_col, data, indptr, indices, values):
                 diagonal_block = block_col[b] == r
                 for c in range(6):
                     v = data[b, a, c]
-                    if v != 0.0 or (diagonal_block and c == a):
+                    if _kept(v, diagonal_block, a, c):
                         indices[pos] = c0 + c
                         values[pos] = v
                         pos += 1

@@ -953,7 +953,6 @@ def abs_row_sums(A) -> np.ndarray:
     while r0 < n:
         # rows up to the chunk's worth of non-zeros (at least one row)
         r1 = max(r0 + 1, int(np.searchsorted(indptr, indptr[r0] + _ROW_SUM_CHUNK, side="right")) - 1)
-        r1 = min(r1, n)
         a, b = indptr[r0], indptr[r1]
         if b > a:
             rows = np.repeat(np.arange(r1 - r0), np.diff(indptr[r0:r1 + 1]))
@@ -1091,18 +1090,15 @@ class LowRankShiftedFactorization(Factorization):
         B[:, :r] = W.toarray()
         b = np.random.default_rng(seed).standard_normal(self.n)
         B[:, r] = b
-        fits = (block is not None and block.shape == shape and block.dtype == np.float64
-                and block.flags.f_contiguous and block.flags.writeable)
-        Y = np.asfortranarray(base.solve_columns(B, out=block if fits else None))
+        Y = np.asfortranarray(base.solve_columns(B, out=block))  # a block that does not fit is not used
         del B
-        self._block = Y
-        Z = Y[:, :r]
+        self._block = Y                  # Z = A^-1 W in its first r columns
+        Z = self._Z
         C = np.eye(r) / sigma - self._mass.transpose_low_rank_times(Z)
         lam, Q = sla.eigh(0.5 * (C + C.T))
         scale = float(np.abs(lam).max())
         if not np.all(np.isfinite(lam)) or float(np.abs(lam).min()) <= 64.0 * r * np.finfo(float).eps * scale:
             raise ModelError(f"singular matrix: K - sigma M at sigma = {sigma:.6g} (the low-rank update is singular)")
-        self._Z = Z
         self._Cinv = (Q / lam) @ Q.T
         neg = base.negative_pivot_count()
         self._neg = None if neg is None else int(neg) + int(np.count_nonzero(lam < 0.0)) - (r if sigma < 0.0 else 0)
@@ -1115,6 +1111,11 @@ class LowRankShiftedFactorization(Factorization):
         norm_a = norm_k + abs(sigma) * norm_m
         self.backward_error = float(np.abs(res).max() / (norm_a * np.abs(x).max() + np.abs(b).max()))
         self.accurate = self.backward_error <= LOW_RANK_BACKWARD_ERROR
+
+    @property
+    def _Z(self) -> np.ndarray:
+        """``Z = A^-1 W`` (n x r), the block's first r columns."""
+        return self._block[:, :-1]
 
     @property
     def rank(self) -> int:
@@ -1162,7 +1163,7 @@ def factorize_shifted(pencil: ShiftedPencil, sigma: float, solver: str = "auto",
     block = None
     if isinstance(previous, LowRankShiftedFactorization):
         if isinstance(previous.base, _PardisoFactorization):  # handed on: its block is reused too
-            block, previous._block, previous._Z = previous._block, None, None
+            block, previous._block = previous._block, None
         previous = previous.base
     if pencil.low_rank is None or sigma == 0.0:
         return _factorize_pencil(pencil, sigma, solver, positive_definite, previous)
