@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-from numba import njit, prange
+from hullvib import compiled
+from hullvib.compiled import njit
 
 from .elements.kinds import ELEMENT_KINDS
 
@@ -210,7 +211,7 @@ def _csr_row_counts(block_ptr, block_col, data, counts):
     """Entries of each CSR row that :func:`_blocks_to_csr` keeps (:func:`_kept`; numpy's count of the
     same took 0.3 s at 1M DOFs, this 0.06-0.19 s)."""
     nbr = block_ptr.shape[0] - 1
-    for r in prange(nbr):
+    for r in compiled.prange(nbr):
         for a in range(6):
             c = 0
             for b in range(block_ptr[r], block_ptr[r + 1]):
@@ -230,7 +231,7 @@ def _blocks_to_csr(block_ptr, block_col, data, indptr, indices, values):
     independently.
     """
     nbr = block_ptr.shape[0] - 1
-    for r in prange(nbr):
+    for r in compiled.prange(nbr):
         b0, b1 = block_ptr[r], block_ptr[r + 1]
         for a in range(6):
             pos = indptr[6 * r + a]

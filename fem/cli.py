@@ -194,15 +194,19 @@ def _output_folder(case, out: str | None) -> str:
 def _start_up_own_process() -> None:
     """Before a command's numerical imports, in the ``hullvib`` command's own process only (not when
     :func:`main` is called from another program): numpy's optional submodules deferred
-    (:mod:`hullvib.deferred_imports`) and cached kernels loaded without numba's compiler registry
+    (:mod:`hullvib.deferred_imports`), the kernels of small models from the ahead-of-time library
+    when ``hullvib warmup`` has built it (:func:`hullvib.compiled.use_library`), and, once numba is
+    needed, its cached kernels loaded without its compiler registry
     (:func:`hullvib.kernel_cache.load_cached_kernels_without_refresh`)."""
     if not _OWN_PROCESS:
         return
+    from . import compiled
     from .deferred_imports import defer_numpy_submodules
     from .kernel_cache import load_cached_kernels_without_refresh
 
     defer_numpy_submodules()
-    load_cached_kernels_without_refresh()
+    compiled.use_library(os.environ.get("NUMBA_CACHE_DIR"))
+    compiled.after_numba_import(load_cached_kernels_without_refresh)
 
 
 def cmd_run(args) -> int:
@@ -370,6 +374,9 @@ def cmd_warmup(args) -> int:
     _say(args, "compiling (or loading) every numerical kernel:")
     seconds = warmup(quiet=args.quiet)
     _say(args, f"kernels cached in {seconds:.1f} s")
+    from .warmup import build_kernel_library
+
+    _say(args, build_kernel_library())
     return 0
 
 

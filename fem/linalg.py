@@ -46,7 +46,8 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from numba import get_num_threads, njit, prange
+from hullvib import compiled
+from hullvib.compiled import get_num_threads, njit
 
 from hullvib import ordering_cache, progress
 from hullvib.errors import ModelError
@@ -822,7 +823,7 @@ def _csr_times_rows(indptr, indices, data, X, bounds, out):
     """out = A X for CSR ``A`` and column-major blocks ``X``, ``out`` (n, k); the row ranges
     ``bounds[c]:bounds[c + 1]`` (balanced by their non-zeros) in parallel."""
     k = out.shape[1]
-    for c in prange(bounds.shape[0] - 1):
+    for c in compiled.prange(bounds.shape[0] - 1):
         acc = np.empty(k)
         for i in range(bounds[c], bounds[c + 1]):
             acc[:] = 0.0

@@ -21,7 +21,7 @@ from .constraints import Reduction, build_reduction
 from .errors import InputError
 from .massprops import MassProperties, mass_properties
 from .mesh import Mesh, read_mesh
-from . import progress
+from . import compiled, progress
 from .model import Model, build_model, mesh_report, total_load
 from .results import CaseInfo, CellGroup, ModelGeometry, frozen_mapping
 
@@ -61,6 +61,8 @@ def prepare(case: Case) -> PreparedModel:
     if not model.groups and not model.point_mass.any():
         raise InputError("the model has no elements and no masses: add [[beams]], [[shells]], [[springs]] or [[masses]]",
                          file=case.path)
+    # small models take the serial kernels of the ahead-of-time library, when one is in use
+    compiled.allow_library_for(model.ndof)
     K, M = progress.timed("assembly", assemble_model, model)
     t3 = time.perf_counter()
     timings["assembly"] = t3 - t2

@@ -54,7 +54,7 @@ length.  Apply it before (or instead of) the wheel envelope.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from hullvib.compiled import njit
 
 from hullvib.terrain import FlatProfile, ObstacleSequence, Profile, TableProfile, TerrainError
 

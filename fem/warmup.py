@@ -36,8 +36,20 @@ def compile_notice(kind: str = "modal", quiet: bool = False) -> None:
     """Print the one-line notice on stderr when a kernel is compiled rather than loaded from the cache.
 
     ``kind`` (``static``, ``modal``, ``transient``, ``warmup``) picks the time estimate printed;
-    ``quiet`` (the command's ``-q``) prints nothing.
+    ``quiet`` (the command's ``-q``) prints nothing. The listener goes to numba when a kernel first
+    needs numba (:func:`hullvib.compiled.after_numba_import`): a run on the ahead-of-time library
+    never imports it.
     """
+    _notice["estimate"] = COMPILE_ESTIMATE_S.get(kind, 30)
+    _notice["quiet"] = bool(quiet)
+    if not _notice["registered"]:
+        _notice["registered"] = True
+        from .compiled import after_numba_import
+
+        after_numba_import(_listen_for_compiles)
+
+
+def _listen_for_compiles() -> None:
     from numba.core import event
 
     class CompileNotice(event.Listener):
@@ -50,11 +62,7 @@ def compile_notice(kind: str = "modal", quiet: bool = False) -> None:
         def on_end(self, ev) -> None:
             pass
 
-    _notice["estimate"] = COMPILE_ESTIMATE_S.get(kind, 30)
-    _notice["quiet"] = bool(quiet)
-    if not _notice["registered"]:
-        event.register("numba:compile", CompileNotice())
-        _notice["registered"] = True
+    event.register("numba:compile", CompileNotice())
 
 
 def repository_cases() -> str | None:
@@ -165,3 +173,20 @@ def warmup(quiet: bool = False, size: float = 0.5) -> float:
         if not quiet:
             print(f"  {'quad formulations':<34} {time.perf_counter() - t:6.1f} s", flush=True)
     return time.perf_counter() - t0
+
+
+def build_kernel_library() -> str:
+    """Compile the ahead-of-time library (:func:`hullvib.compiled.build_library`) from the kernels this
+    process called, into the kernel cache folder; returns the line to print."""
+    from . import compiled
+
+    folder = os.environ.get("NUMBA_CACHE_DIR")
+    if not folder:
+        return "no kernel cache folder: no ahead-of-time library (runs load their kernels through numba)"
+    t = time.perf_counter()
+    try:
+        built = compiled.build_library(folder)
+    except RuntimeError as exc:
+        return f"{exc}: runs load their kernels through numba"
+    return (f"ahead-of-time library for models up to {compiled.LIBRARY_MAX_DOFS:,} DOFs: {built['kernels']} kernels, "
+            f"{built['functions']} functions, {time.perf_counter() - t:.1f} s")

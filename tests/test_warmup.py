@@ -11,9 +11,9 @@ from conftest import REPO
 from hullvib import warmup
 
 KERNEL_MODULE = textwrap.dedent("""
-    import numba
+    from hullvib.compiled import njit
 
-    @numba.njit(cache=True)
+    @njit(cache=True)
     def twice(x):
         return 2.0 * x
 """)

@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-from numba import njit
+from hullvib.compiled import njit
 
 from hullvib.elements.nonlinear_spring import damper_eval, law_buffers, spring_eval
 from hullvib.errors import ModelError

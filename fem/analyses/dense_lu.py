@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from hullvib.compiled import njit
 
 __all__ = ["lu_factor", "lu_solve", "norm2", "add_weighted_gram"]
 

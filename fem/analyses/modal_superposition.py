@@ -24,7 +24,7 @@ import time as _time
 
 import numpy as np
 import scipy.sparse as sp
-from numba import njit
+from hullvib.compiled import njit
 
 from hullvib.errors import InputError, ModelError
 

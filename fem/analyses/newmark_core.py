@@ -58,7 +58,7 @@ from typing import Any, Callable
 
 import numpy as np
 import scipy.sparse as sp
-from numba import njit
+from hullvib.compiled import njit
 
 from hullvib.errors import InputError, ModelError
 

@@ -11,7 +11,7 @@ Python with sparse factorisations from :mod:`hullvib.linalg` (large systems).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from hullvib.compiled import njit
 
 from hullvib.elements.nonlinear_spring import SpringOutOfRange, damper_eval, law_buffers, spring_eval
 from hullvib.errors import ModelError

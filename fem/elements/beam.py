@@ -47,7 +47,7 @@ Lumped mass
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from hullvib.compiled import njit
 
 HRZ_ROTARY_FACTOR = 1.0 / 78.0
 """Bending rotary lumped mass ``HRZ_ROTARY_FACTOR * rho A L^3`` per node."""
@@ -83,18 +83,21 @@ def _inverse_shear_area(As, ne: int) -> np.ndarray:
 
 # The beam kernels run serially: a model has thousands of beams, not hundreds of thousands (3,606
 # on the 1M-DOF hull), and serial kernels compile in 0.9 s instead of 2.2 s (parfor lowering)
-@njit(cache=True, error_model="numpy")
+# A zero length, or an orientation vector along the axis, gives NaN axes (the model rejects both first)
+@njit(cache=True)
 def _axes_kernel(xyz, v, axes, length):
     for e in range(xyz.shape[0]):
         dx = xyz[e, 1, 0] - xyz[e, 0, 0]
         dy = xyz[e, 1, 1] - xyz[e, 0, 1]
         dz = xyz[e, 1, 2] - xyz[e, 0, 2]
         L = np.sqrt(dx * dx + dy * dy + dz * dz)
-        x0, x1, x2 = dx / L, dy / L, dz / L
+        d = L if L > 0.0 else np.nan
+        x0, x1, x2 = dx / d, dy / d, dz / d
         y0 = v[e, 1] * x2 - v[e, 2] * x1
         y1 = v[e, 2] * x0 - v[e, 0] * x2
         y2 = v[e, 0] * x1 - v[e, 1] * x0
         n = np.sqrt(y0 * y0 + y1 * y1 + y2 * y2)
+        n = n if n > 0.0 else np.nan
         y0, y1, y2 = y0 / n, y1 / n, y2 / n
         axes[e, 0, 0], axes[e, 0, 1], axes[e, 0, 2] = x0, x1, x2
         axes[e, 1, 0], axes[e, 1, 1], axes[e, 1, 2] = y0, y1, y2

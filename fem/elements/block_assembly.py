@@ -12,7 +12,8 @@ are processed one after the other and the elements of one colour in parallel.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from hullvib import compiled
+from hullvib.compiled import njit
 
 from hullvib.elements.flat_shell import (
     ELEMENTS_PER_CHUNK,
@@ -103,7 +104,7 @@ def _mitc4_flat_blocks_kernel(R, xl, z, t, E, nu, form, V, mmap, pmap, inverse, 
     """``formulation = "mitc4"`` (code 0) elements of ``order`` into their blocks."""
     for c in range(ptr.shape[0] - 1):
         e0, n, chunk, nchunk = _colour_chunks(ptr, c, serial)
-        for ic in prange(nchunk):
+        for ic in compiled.prange(nchunk):
             work = mitc4_work_arrays(mmap, pmap)
             Kf = np.empty((24, 24))
             Ke = np.empty((24, 24))
@@ -119,7 +120,7 @@ def _mitc4_plus_blocks_kernel(R, xl, z, t, E, nu, form, V, mmap, pmap, inverse, 
     """``formulation = "mitc4+"`` (code 1) elements of ``order`` into their blocks."""
     for c in range(ptr.shape[0] - 1):
         e0, n, chunk, nchunk = _colour_chunks(ptr, c, serial)
-        for ic in prange(nchunk):
+        for ic in compiled.prange(nchunk):
             plus = mitc4_plus_work_arrays()
             Kf = np.empty((24, 24))
             Ke = np.empty((24, 24))
@@ -138,7 +139,7 @@ def _dkq_blocks_kernel(R, xl, z, t, E, nu, form, V, mmap, pmap, inverse, order, 
     """``formulation = "dkq"`` / ``"dkmq"`` (codes 2, 3) elements of ``order`` into their blocks."""
     for c in range(ptr.shape[0] - 1):
         e0, n, chunk, nchunk = _colour_chunks(ptr, c, serial)
-        for ic in prange(nchunk):
+        for ic in compiled.prange(nchunk):
             work = mitc4_work_arrays(mmap, pmap)
             dwork = dkq_work_arrays()
             Kf = np.empty((24, 24))
@@ -189,7 +190,7 @@ def quad_element_matrices(R, xl, z, t, E, nu, form, V, mmap, pmap, out):
 def _tria3_blocks_kernel(R, xl, z, t, E, nu, form, V, mmap, pmap, inverse, order, ptr, serial, data):
     for c in range(ptr.shape[0] - 1):
         e0, n, chunk, nchunk = _colour_chunks(ptr, c, serial)
-        for ic in prange(nchunk):
+        for ic in compiled.prange(nchunk):
             work = tria3_work_arrays()
             Kf = np.empty((18, 18))
             Ke = np.empty((18, 18))

@@ -18,7 +18,7 @@ membrane DOFs per node are (u, v, theta_z), plate DOFs (w, rx, ry).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from hullvib.compiled import njit
 
 from hullvib.errors import InputError
 

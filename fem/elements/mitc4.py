@@ -39,7 +39,7 @@ straight into the 6x6 node blocks of a global pattern (no (ne, 24, 24) array).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from hullvib.compiled import njit
 
 from hullvib.errors import InputError
 from hullvib.elements.flat_shell import (DRILL_PENALTY_RATIO, ELEMENTS_PER_CHUNK, discrete_kirchhoff_curvatures,

@@ -52,7 +52,7 @@ from __future__ import annotations
 import abc
 
 import numpy as np
-from numba import njit
+from hullvib.compiled import njit
 
 from hullvib.errors import ModelError
 

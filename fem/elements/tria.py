@@ -21,7 +21,8 @@ Node DOFs ux, uy, uz, rx, ry, rz (global), element DOF ``6*a + j``.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from hullvib import compiled
+from hullvib.compiled import njit
 
 from hullvib.elements.flat_shell import (DRILL_PENALTY_RATIO, ELEMENTS_PER_CHUNK, discrete_kirchhoff_curvatures,
                                          flat_shell_consistent_mass,
@@ -190,7 +191,7 @@ def tria3_flat_stiffness(xl, t, E, nu, K, work, mmap, pmap):
 def _t3_stiffness_kernel(R, xl, z, t, E, nu, mmap, pmap, out):
     ne = xl.shape[0]
     nchunk = (ne + ELEMENTS_PER_CHUNK - 1) // ELEMENTS_PER_CHUNK
-    for ic in prange(nchunk):
+    for ic in compiled.prange(nchunk):
         work = tria3_work_arrays()
         Kf = np.empty((18, 18))
         for e in range(ic * ELEMENTS_PER_CHUNK, min(ne, (ic + 1) * ELEMENTS_PER_CHUNK)):
