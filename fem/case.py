@@ -19,8 +19,8 @@ import tomllib
 from dataclasses import dataclass, field
 from typing import Any
 
+from .conventions import ANALYSIS_TYPES, DOF_NAMES
 from .errors import InputError
-from .schema import ANALYSIS_TYPES, DOF_NAMES, CaseFile, SchemaError, validate_case
 
 __all__ = ["Case", "load_case", "merged_tables", "case_from_tables", "DOF_NAMES", "ANALYSIS_TYPES", "SCHEMA"]
 
@@ -35,6 +35,8 @@ def _schema_view() -> dict[str, Any]:
     from typing import get_args, get_origin
 
     from pydantic import BaseModel
+
+    from .schema import CaseFile
 
     def keys(model):
         return {k: (None, f.is_required()) for k, f in model.model_fields.items()}
@@ -55,7 +57,89 @@ def _schema_view() -> dict[str, Any]:
     return view
 
 
-SCHEMA: dict[str, Any] = _schema_view()
+def __getattr__(name):
+    if name == "SCHEMA":   # built on first use: the schema's models are built when it is imported
+        globals()["SCHEMA"] = view = _schema_view()
+        return view
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+#: folder of the memo of validated cases (:func:`use_validation_memo`), or None
+_memo: dict[str, str | None] = {"folder": None}
+
+#: memo files kept (the newest)
+MEMO_FILES_KEPT = 64
+
+
+def use_validation_memo(folder: str | None) -> None:
+    """Keep the validated form of each case in ``folder`` (the command's own process; ``folder`` is the
+    kernel cache folder named by a fingerprint of the sources, so a change of the schema's code
+    starts a new memo): a case whose merged tables were validated before is not validated again.
+
+    Validation is a function of the merged tables alone (no validator reads a file or the
+    environment), so its result for tables equal to the byte is that result again; the memo key is a
+    hash of the tables (pickled) and of the installed pydantic. Only successful validations are
+    kept: a case with an error always goes through the schema, which words the error. A hit skips
+    importing the schema, whose pydantic models take 0.1-0.15 s to build."""
+    _memo["folder"] = os.path.join(folder, "validated-cases") if folder else None
+
+
+def _pydantic_identity() -> str:
+    """Paths, sizes and modification times of the installed pydantic and pydantic-core (their
+    upgrade changes the memo key), found without importing them."""
+    import importlib.util
+
+    parts = []
+    for name in ("pydantic", "pydantic_core"):
+        spec = importlib.util.find_spec(name)
+        origin = getattr(spec, "origin", None) if spec else None
+        if origin:
+            st = os.stat(origin)
+            parts.append(f"{origin}:{st.st_size}:{st.st_mtime_ns}")
+    return "|".join(parts)
+
+
+def _validated(data: dict) -> dict:
+    """:func:`hullvib.schema.validate_case` of ``data``, from the memo when it holds it."""
+    folder = _memo["folder"]
+    path = None
+    if folder:
+        import hashlib
+        import pickle
+
+        key = hashlib.sha256(pickle.dumps((data, _pydantic_identity()), protocol=5)).hexdigest()
+        path = os.path.join(folder, key[:40] + ".pickle")
+        try:
+            with open(path, "rb") as fh:
+                return pickle.load(fh)
+        except FileNotFoundError:
+            pass
+        except Exception:  # a damaged file: validated again and replaced
+            pass
+    from .schema import validate_case
+
+    result = validate_case(data)
+    if path:
+        _remember(path, result)
+    return result
+
+
+def _remember(path: str, result: dict) -> None:
+    import pickle
+
+    from .kernel_cache import keep_newest
+
+    try:
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        tmp = f"{path}.{os.getpid()}.tmp"
+        with open(tmp, "wb") as fh:
+            pickle.dump(result, fh, protocol=5)
+        os.replace(tmp, path)
+        folder = os.path.dirname(path)
+        keep_newest([os.path.join(folder, f) for f in os.listdir(folder) if f.endswith(".pickle")],
+                    MEMO_FILES_KEPT, os.remove, keep=path)
+    except OSError:  # a read-only cache: no memo
+        pass
 
 
 def _table_list(v) -> bool:
@@ -120,8 +204,10 @@ def load_case(source, require_analysis: bool = True, *, base_dir: str | None = N
     if not require_analysis and "analysis" not in data:
         data["analysis"] = {"type": "static"}
         sources["analysis"] = case.path
+    from .errors import SchemaError
+
     try:
-        case.data = validate_case(data)
+        case.data = _validated(data)
     except SchemaError as exc:
         raise case.error(exc.key, exc.message) from None
     return case
@@ -136,6 +222,8 @@ def merged_tables(path) -> tuple[dict, dict[str, str]]:
 def case_from_tables(path, data: dict, sources: dict[str, str]) -> Case:
     """A validated :class:`Case` from merged tables (see :func:`merged_tables`); relative paths and error
     messages refer to the files in ``sources``, the others to ``path``."""
+    from .schema import SchemaError, validate_case
+
     case = Case(path=os.path.abspath(os.fspath(path)), data=copy.deepcopy(data), sources=dict(sources))
     try:
         case.data = validate_case(case.data)

@@ -141,9 +141,11 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 0
     if _OWN_PROCESS:          # before a command's case schema imports pydantic
+        from .case import use_validation_memo
         from .deferred_imports import defer_asyncio
 
         defer_asyncio()
+        use_validation_memo(os.environ.get("NUMBA_CACHE_DIR"))
     progress.configure(enabled=not args.quiet)
     route_logged_warnings()
     previous = signal.signal(signal.SIGTERM, _on_sigterm) if _main_thread() else None

@@ -36,8 +36,11 @@ import sys
 
 import numpy as np
 
-#: models with more DOFs assemble with numba's parallel kernels, not the (serial) library's
-LIBRARY_MAX_DOFS = 60_000
+#: models with more DOFs take numba's parallel kernels, not the (serial) library's. Measured on the
+#: tracked hull (2 cores): at 146k DOFs the library's serial assembly took 0.20-0.44 s against
+#: 0.48-0.74 s for numba's, loading included; at 1M DOFs 2.0-3.4 s against 1.6 s. From 100,000 rows
+#: the block products of the eigensolver run in parallel too (``linalg.PARALLEL_PRODUCT_MIN_ROWS``)
+LIBRARY_MAX_DOFS = 100_000
 
 #: file names of the library and its manifest in the kernel cache folder
 LIBRARY_NAME = "hullvib_kernels"
@@ -90,7 +93,14 @@ def get_num_threads() -> int:
 
 def _type_code(value):
     """The library's name of the numba type of an argument (dtype, dimensions, layout, writable),
-    or None for a type the library does not export."""
+    or None for a type the library does not export. 0.2 microseconds for an array (from a cache
+    of the codes seen, keyed by dtype, dimensions and the flags' bits)."""
+    if type(value) is np.ndarray:
+        key = (value.dtype, value.ndim, value.flags.num)
+        code = _array_codes.get(key)
+        if code is None:
+            code = _array_codes[key] = _array_code(value)
+        return code
     if isinstance(value, bool):
         return "bool"
     if isinstance(value, int):
@@ -99,13 +109,18 @@ def _type_code(value):
         return "float64"
     if isinstance(value, np.generic):
         return value.dtype.name if isinstance(value, (np.number, np.bool_)) else None
-    if not isinstance(value, np.ndarray):
-        return None
-    flags, dtype = value.flags, value.dtype
+    return None
+
+
+def _array_code(value: np.ndarray):
+    flags = value.flags
     if not flags.aligned:
         return None
     layout = "C" if flags.c_contiguous else ("F" if flags.f_contiguous else "A")
-    return f"{dtype.name}[{value.ndim}{layout}{'' if flags.writeable else 'r'}]"
+    return f"{value.dtype.name}[{value.ndim}{layout}{'' if flags.writeable else 'r'}]"
+
+
+_array_codes: dict = {}
 
 
 def _numba_type_code(t):

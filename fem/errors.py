@@ -24,3 +24,13 @@ class InputError(Exception):
 
 class ModelError(InputError):
     """A model that cannot be solved as given: mechanism, singular matrix, missing support."""
+
+
+class SchemaError(Exception):
+    """A case that breaks the schema (:mod:`hullvib.schema`): ``key`` as written in the file,
+    ``message`` one line."""
+
+    def __init__(self, key: str, message: str):
+        super().__init__(f"{key}: {message}")
+        self.key = key
+        self.message = message

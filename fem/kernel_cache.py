@@ -7,7 +7,9 @@ other file changes. So the cache goes to ``<cache>/hullvib/numba-<fingerprint>``
 fingerprint is a hash of every Python source of the package: any change to any source gives a
 new, empty folder, filled again on first use (or by ``hullvib warmup``); numba's index already
 tells numba and Python versions apart. ``<cache>`` is ``$NUMBA_CACHE_DIR`` when set, else ``$XDG_CACHE_HOME`` or
-``~/.cache``. The newest :data:`FOLDERS_KEPT` folders are kept, older ones removed.
+``~/.cache``. The newest :data:`FOLDERS_KEPT` folders are kept, older ones removed. The folder also
+holds what else depends on the sources: the ahead-of-time kernel library of :mod:`hullvib.compiled`
+and the command line's memo of validated cases (:func:`hullvib.case.use_validation_memo`).
 
 :func:`configure` only sets ``NUMBA_CACHE_DIR`` (and numba's config, when numba is already
 imported); it does not import numba. :func:`load_cached_kernels_without_refresh` (the command

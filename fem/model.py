@@ -16,11 +16,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .case import DOF_NAMES, Case
+from .case import Case
+from .conventions import DOF_NAMES
 from .errors import InputError
 from .mesh import Mesh, id_list
 from .results import dof_label, node_label
-from .schema import suggest
+
+
+def _suggest(name: str, options) -> str:
+    """The schema's "did you mean" text (imported on an error only: the schema builds its models at import)."""
+    from .schema import suggest
+
+    return suggest(name, options)
 
 
 @dataclass
@@ -121,7 +128,7 @@ def node_set(case: Case, mesh: Mesh, name: str, key: str) -> np.ndarray:
     except KeyError:
         if any(name in v["sets"] for v in mesh.ignored.values()):
             _refuse_unsupported(case, mesh, name, key)
-        raise case.error(key, f"set '{name}' not found in the mesh{suggest(name, mesh.set_names())}") from None
+        raise case.error(key, f"set '{name}' not found in the mesh{_suggest(name, mesh.set_names())}") from None
     _refuse_unsupported(case, mesh, name, key)
     if len(nodes) == 0:
         raise case.error(key, f"set '{name}' has no nodes")
@@ -139,7 +146,7 @@ def _single_node(case: Case, mesh: Mesh, name: str, key: str) -> int:
 def _line_cells(case: Case, mesh: Mesh, name: str, key: str) -> np.ndarray:
     _refuse_unsupported(case, mesh, name, key)
     if name not in mesh.cell_sets:
-        hint = " (it is a node set; give 2-node line cells)" if name in mesh.node_sets else suggest(name, mesh.set_names())
+        hint = " (it is a node set; give 2-node line cells)" if name in mesh.node_sets else _suggest(name, mesh.set_names())
         raise case.error(key, f"cell set '{name}' not found in the mesh{hint}")
     idx = mesh.cells_of(name, "line")
     if len(idx) == 0:
@@ -230,7 +237,7 @@ def build_model(case: Case, mesh: Mesh) -> Model:
         name = s["set"]
         _refuse_unsupported(case, mesh, name, f"{key}.set")
         if name not in mesh.cell_sets:
-            raise case.error(f"{key}.set", f"cell set '{name}' not found in the mesh{suggest(name, mesh.set_names())}")
+            raise case.error(f"{key}.set", f"cell set '{name}' not found in the mesh{_suggest(name, mesh.set_names())}")
         mat = case.data["materials"][s["material"]]
         found = False
         for kind, gname in (("quad", "quad"), ("triangle", "tria")):

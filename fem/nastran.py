@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .bulk_data import BulkData, Card, large_field_card, read_bulk_data
+from .conventions import DOF_NAMES
 from .errors import InputError
 from .mesh import CELL_KINDS, Mesh
 
@@ -46,7 +47,6 @@ IGNORED_CARDS = ("EIGRL", "EIGR", "EIGB", "FORCE", "FORCE1", "FORCE2", "MOMENT",
                  "TABLED3", "TABLED4", "TABDMP1", "TSTEP", "TSTEPNL", "FREQ", "FREQ1", "FREQ2", "NLPARM", "PLOAD",
                  "PLOAD2", "PLOAD4", "TEMP", "TEMPD", "SPCD", "DTI", "DMIG")
 _ALL_DOFS = "123456"
-_DOF_NAMES = ("ux", "uy", "uz", "rx", "ry", "rz")
 _PARAM_MEANINGLESS = ("POST", "AUTOSPC", "GRDPNT", "PRGPST", "MAXRATIO", "OGEOM", "NOCOMPS", "K6ROT", "SNORM",
                       "PATVER", "BAILOUT", "RESVEC", "LGDISP", "G")
 
@@ -944,7 +944,7 @@ def _supports(by_name, b: _Build, node, nodes_of, grids, order, case_control) ->
     for comp, nodes in sorted(by_comp.items()):
         name = f"SPC_{comp}"
         b.add_nodes(name, nodes)
-        fix = "all" if comp == _ALL_DOFS else [_DOF_NAMES[int(ch) - 1] for ch in comp]
+        fix = "all" if comp == _ALL_DOFS else [DOF_NAMES[int(ch) - 1] for ch in comp]
         b.entry("supports", {"nodes": name, "fix": fix})
 
 

@@ -17,7 +17,7 @@ from typing import Iterator, Mapping
 
 import numpy as np
 
-from .case import DOF_NAMES
+from .conventions import DOF_NAMES
 
 
 class FrozenMapping(Mapping):

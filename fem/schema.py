@@ -31,8 +31,9 @@ from typing import Annotated, Any, Literal, Union, get_args, get_origin
 from pydantic import (BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, Tag, ValidationError,
                       WithJsonSchema, field_validator, model_validator)
 
-DOF_NAMES = ("ux", "uy", "uz", "rx", "ry", "rz")
-ANALYSIS_TYPES = ("static", "modal", "transient")
+from .conventions import ANALYSIS_TYPES, DOF_NAMES
+from .errors import SchemaError
+
 MODAL_METHODS = ("lanczos", "arpack", "subspace")
 TRANSIENT_METHODS = ("direct", "modal", "craig-bampton", "auto")
 #: factorisation backends of hullvib.linalg ("auto" picks the first installed of AUTO_ORDER)
@@ -55,15 +56,6 @@ ISO_WEIGHTINGS = ("k", "d", "b", "c", "e", "f", "j")
 
 __all__ = ["CaseFile", "SchemaError", "validate_case", "validate_table", "json_schema", "markdown_tables", "update_docs",
            "suggest", "DOF_NAMES", "ANALYSIS_TYPES", "SOLVER_NAMES", "TERRAIN_PROFILES", "table_keys"]
-
-
-class SchemaError(Exception):
-    """A case that breaks the schema: ``key`` as written in the file, ``message`` one line."""
-
-    def __init__(self, key: str, message: str):
-        super().__init__(f"{key}: {message}")
-        self.key = key
-        self.message = message
 
 
 class KeyedError(ValueError):

@@ -21,7 +21,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from .case import DOF_NAMES, Case
+from .case import Case
+from .conventions import DOF_NAMES
 from .errors import InputError
 from .prepare import PreparedModel
 from .terrain import kmh_to_ms

@@ -184,9 +184,12 @@ def build_kernel_library() -> str:
     if not folder:
         return "no kernel cache folder: no ahead-of-time library (runs load their kernels through numba)"
     t = time.perf_counter()
+    quiet, _notice["quiet"] = _notice["quiet"], True   # numba.pycc compiles: no "first run" notice
     try:
         built = compiled.build_library(folder)
     except RuntimeError as exc:
         return f"{exc}: runs load their kernels through numba"
+    finally:
+        _notice["quiet"] = quiet
     return (f"ahead-of-time library for models up to {compiled.LIBRARY_MAX_DOFS:,} DOFs: {built['kernels']} kernels, "
             f"{built['functions']} functions, {time.perf_counter() - t:.1f} s")

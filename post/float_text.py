@@ -17,7 +17,7 @@ number is split into a sign, a 10-digit integer ``D`` and a decimal exponent ``E
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from hullvib.compiled import njit
 
 PRECISION = 10
 #: half-width of the band around a half-integer in which double-precision scaling may round

@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from hullvib.compiled import njit
 
 __all__ = ["bilinear", "butter_lowpass_sos", "lfilter", "sosfilt", "sosfilt_steady_state", "sosfiltfilt",
            "sos_response", "srs_peaks"]
