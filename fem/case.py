@@ -78,25 +78,10 @@ def use_validation_memo(folder: str | None) -> None:
 
     Validation is a function of the merged tables alone (no validator reads a file or the
     environment), so its result for tables equal to the byte is that result again; the memo key is a
-    hash of the tables (pickled) and of the installed pydantic. Only successful validations are
+    hash of the tables (pickled) and of the installed pydantic (:func:`hullvib.kernel_cache.package_identity`). Only successful validations are
     kept: a case with an error always goes through the schema, which words the error. A hit skips
     importing the schema, whose pydantic models take 0.1-0.15 s to build."""
     _memo["folder"] = os.path.join(folder, "validated-cases") if folder else None
-
-
-def _pydantic_identity() -> str:
-    """Paths, sizes and modification times of the installed pydantic and pydantic-core (their
-    upgrade changes the memo key), found without importing them."""
-    import importlib.util
-
-    parts = []
-    for name in ("pydantic", "pydantic_core"):
-        spec = importlib.util.find_spec(name)
-        origin = getattr(spec, "origin", None) if spec else None
-        if origin:
-            st = os.stat(origin)
-            parts.append(f"{origin}:{st.st_size}:{st.st_mtime_ns}")
-    return "|".join(parts)
 
 
 def _validated(data: dict) -> dict:
@@ -107,7 +92,10 @@ def _validated(data: dict) -> dict:
         import hashlib
         import pickle
 
-        key = hashlib.sha256(pickle.dumps((data, _pydantic_identity()), protocol=5)).hexdigest()
+        from .kernel_cache import package_identity
+
+        identity = package_identity("pydantic", "pydantic_core")
+        key = hashlib.sha256(pickle.dumps((data, identity), protocol=5)).hexdigest()
         path = os.path.join(folder, key[:40] + ".pickle")
         try:
             with open(path, "rb") as fh:

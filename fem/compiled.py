@@ -21,8 +21,8 @@ level and without fast-math, so their results agree; the tests compare them.
 The library is built by :func:`build_library` from the signatures that the warmup's runs
 called from Python, into the fingerprinted cache folder (a changed source gives a new folder, so
 a library is never stale); a manifest beside it lists each kernel's exported functions with their
-argument types and the Python, numpy and numba versions it was built with, and a library built
-with other versions is not used.
+argument types and what it was built for (Python, numpy, the installed numba and llvmlite, the
+processor), and a library built for anything else is not used.
 """
 
 from __future__ import annotations
@@ -210,17 +210,13 @@ def kernels() -> dict[str, Kernel]:
 # ---------------------------------------------------------------------------- the library
 
 def _versions() -> dict:
-    numba_version = _state["numba"].__version__ if _state["numba"] is not None else _installed_numba_version()
-    return {"python": sys.version.split()[0], "numpy": np.__version__, "numba": numba_version,
+    """What a library is built for: Python, numpy, the installed numba and llvmlite, the extension
+    suffix and the processor (its machine code is for the host processor)."""
+    from .kernel_cache import cpu_identity, package_identity
+
+    return {"python": sys.version.split()[0], "numpy": np.__version__,
+            "numba": package_identity("numba", "llvmlite"), "cpu": cpu_identity(),
             "suffix": importlib.machinery.EXTENSION_SUFFIXES[0]}
-
-
-def _installed_numba_version() -> str | None:
-    try:
-        from importlib.metadata import version
-        return version("numba")
-    except Exception:  # pragma: no cover - numba is a dependency
-        return None
 
 
 def library_paths(folder: str) -> tuple[str, str]:
@@ -231,7 +227,7 @@ def library_paths(folder: str) -> tuple[str, str]:
 
 def use_library(folder: str | None) -> bool:
     """Send kernel calls to the library in ``folder`` when it is there and was built for this Python,
-    numpy and numba; returns whether it is in use."""
+    numpy, numba and processor (:func:`_versions`); returns whether it is in use."""
     if not folder:
         return False
     so_path, manifest_path = library_paths(folder)
@@ -240,10 +236,7 @@ def use_library(folder: str | None) -> bool:
             manifest = json.load(fh)
     except (OSError, ValueError):
         return False
-    versions = manifest.get("versions") or {}
-    if (versions.get("python") != sys.version.split()[0] or versions.get("numpy") != np.__version__
-            or versions.get("suffix") != importlib.machinery.EXTENSION_SUFFIXES[0]
-            or versions.get("numba") != _installed_numba_version() or not os.path.isfile(so_path)):
+    if manifest.get("versions") != _versions() or not os.path.isfile(so_path):
         return False
     try:
         spec = importlib.util.spec_from_file_location(LIBRARY_NAME, so_path)

@@ -40,6 +40,44 @@ def source_fingerprint(roots) -> str:
     return h.hexdigest()[:12]
 
 
+def package_identity(*names: str) -> str:
+    """Path, size and modification time of each installed package's ``__init__`` (found without
+    importing it): changes whenever a package is upgraded or reinstalled, for the keys of what the
+    cache folder holds."""
+    import importlib.util
+
+    parts = []
+    for name in names:
+        try:
+            spec = importlib.util.find_spec(name)
+        except (ImportError, ValueError):
+            spec = None
+        origin = getattr(spec, "origin", None) if spec else None
+        try:
+            st = os.stat(origin) if origin else None
+        except OSError:
+            st = None
+        parts.append(f"{name}={origin}:{st.st_size}:{st.st_mtime_ns}" if st else f"{name}=absent")
+    return "|".join(parts)
+
+
+def cpu_identity() -> str:
+    """The processor's model and instruction-set flags (``/proc/cpuinfo`` on Linux, else
+    ``platform.processor()``), for machine code compiled for the host processor."""
+    import hashlib
+    import platform
+
+    wanted = ("model name", "flags", "features", "cpu model", "isa")
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as fh:
+            lines = [ln.strip() for ln in fh.read().split("\n\n")[0].splitlines()
+                     if ln.split(":")[0].strip().lower() in wanted]
+    except OSError:
+        lines = []
+    text = "\n".join([platform.machine(), platform.processor()] + lines)
+    return hashlib.sha1(text.encode()).hexdigest()[:16]
+
+
 def keep_newest(paths, count: int, remove, keep: str | None = None) -> None:
     """Remove with ``remove`` all but the ``count`` most recently modified of ``paths`` (never
     ``keep``); paths that vanish meanwhile or cannot be removed are skipped."""

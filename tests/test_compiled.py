@@ -149,16 +149,20 @@ def test_library_gives_numbas_results_without_numba_and_falls_back_for_other_typ
     assert lines[3] == "False"
 
 
-def test_library_built_with_other_versions_is_not_used(tmp_path):
+def test_library_built_for_another_numpy_or_processor_is_not_used(tmp_path):
     (tmp_path / "tiny_kernels.py").write_text(KERNELS)
     library = tmp_path / "library"
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
     _python(BUILD, tmp_path, library, env=env)
     manifest = library / compiled.MANIFEST_NAME
     data = json.loads(manifest.read_text())
-    data["versions"]["numpy"] = "0.0.1"
+    for key, other in (("numpy", "0.0.1"), ("cpu", "another processor")):
+        changed = json.loads(json.dumps(data))
+        changed["versions"][key] = other
+        manifest.write_text(json.dumps(changed))
+        assert _python(USE, tmp_path, library, env=env).split("\n")[0] == "False"
     manifest.write_text(json.dumps(data))
-    assert _python(USE, tmp_path, library, env=env).split("\n")[0] == "False"
+    assert _python(USE, tmp_path, library, env=env).split("\n")[0] == "True"
     assert not compiled.use_library(str(tmp_path / "nothing here"))
 
 

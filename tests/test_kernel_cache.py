@@ -11,6 +11,7 @@ import subprocess
 import sys
 import textwrap
 
+from hullvib import kernel_cache
 from hullvib.kernel_cache import source_fingerprint
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -139,3 +140,16 @@ def test_cached_kernels_load_without_the_registry_and_compute_the_same(tmp_path)
     for result in (compiled, loaded, plain):
         assert np.allclose(result["serial"], np.sin(x) + x ** 2, rtol=1e-15, atol=1e-15)
         assert abs(result["parallel"] - float(x @ x)) <= 1e-12 * float(x @ x)
+
+
+def test_package_identity_changes_when_a_package_is_reinstalled(tmp_path, monkeypatch):
+    package = tmp_path / "tiny_pkg_for_identity"
+    package.mkdir()
+    init = package / "__init__.py"
+    init.write_text("X = 1\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    before = kernel_cache.package_identity("tiny_pkg_for_identity")
+    os.utime(init, ns=(1_000_000_000, 1_000_000_000))       # a reinstall writes new files
+    assert kernel_cache.package_identity("tiny_pkg_for_identity") != before
+    assert kernel_cache.package_identity("no_such_package_here") == "no_such_package_here=absent"
+    assert kernel_cache.cpu_identity() == kernel_cache.cpu_identity()
