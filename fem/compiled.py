@@ -287,7 +287,15 @@ def build_library(folder: str, selected=None) -> dict:
     import shutil
     import tempfile
 
-    from numba.pycc import CC
+    import warnings
+
+    with warnings.catch_warnings():
+        # numba.pycc is pending deprecation (numba 0.57): without it, the runs keep numba's path
+        warnings.simplefilter("ignore")
+        try:
+            from numba.pycc import CC
+        except ImportError as exc:
+            raise RuntimeError(f"the ahead-of-time library was not built (numba.pycc: {exc})") from None
 
     chosen = list(selected) if selected is not None else [k for k in _kernels.values() if k.called]
     cc = CC(LIBRARY_NAME)
