@@ -62,10 +62,10 @@ def package_identity(*names: str) -> str:
 
 
 def cpu_identity() -> str:
-    """The processor's model and instruction-set flags (``/proc/cpuinfo`` on Linux, else
-    ``platform.processor()``), for machine code compiled for the host processor."""
+    """The processor's model and instruction-set flags (``/proc/cpuinfo`` on Linux; elsewhere only
+    the architecture, ``os.uname().machine``), for machine code compiled for the host processor.
+    (``platform.processor()`` is not used: it runs ``uname -p`` in a child process.)"""
     import hashlib
-    import platform
 
     wanted = ("model name", "flags", "features", "cpu model", "isa")
     try:
@@ -74,7 +74,7 @@ def cpu_identity() -> str:
                      if ln.split(":")[0].strip().lower() in wanted]
     except OSError:
         lines = []
-    text = "\n".join([platform.machine(), platform.processor()] + lines)
+    text = "\n".join([os.uname().machine if hasattr(os, "uname") else os.name] + lines)
     return hashlib.sha1(text.encode()).hexdigest()[:16]
 
 

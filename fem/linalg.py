@@ -79,13 +79,19 @@ _cholespy = _LazyModule("cholespy") if _ilu.find_spec("cholespy") is not None el
 @functools.cache
 def _mkl_runtime_path() -> str | None:
     """Path of MKL's single dynamic library ``libmkl_rt`` installed by the mkl wheel (a dependency of
-    pypardiso), or None. ``HULLVIB_MKL_RT`` names another one."""
+    pypardiso), or None. ``HULLVIB_MKL_RT`` names another one. The wheel puts it in the
+    environment's ``lib`` folder, looked at first; the wheel's file list (``importlib.metadata``, 15-20
+    ms to import and read) only when it is not there."""
+    import glob
     import os
     import sys
 
     path = os.environ.get("HULLVIB_MKL_RT")
     if path:
         return path if os.path.exists(path) else None
+    hits = sorted(glob.glob(os.path.join(sys.prefix, "lib", "libmkl_rt.so*")), key=len)
+    if hits:
+        return hits[0]
     try:
         import importlib.metadata as md
 
@@ -97,10 +103,7 @@ def _mkl_runtime_path() -> str | None:
                     return path
     except Exception:  # pragma: no cover - depends on the environment
         pass
-    import glob
-
-    hits = sorted(glob.glob(os.path.join(sys.prefix, "lib", "libmkl_rt.so*")), key=len)
-    return hits[0] if hits else None
+    return None
 
 #: order in which ``solver="auto"`` picks a backend (fastest first); the Cholesky-only backends
 #: (:data:`POSITIVE_DEFINITE_ONLY`) come first in this order and give way to the next one when the
