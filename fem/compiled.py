@@ -276,10 +276,27 @@ def stop_using_library() -> None:
         kernel._library = None
 
 
+def _library_holds(so_path: str, manifest_path: str, kernels: dict) -> bool:
+    """Whether the library in place was built for this machine's versions with these kernels and
+    argument types (then a new build would give the same library)."""
+    try:
+        with open(manifest_path, encoding="utf-8") as fh:
+            old = json.load(fh)
+    except (OSError, ValueError):
+        return False
+
+    def signatures(table):
+        return {key: sorted(tuple(e["args"]) for e in entries) for key, entries in table.items()}
+
+    return (os.path.isfile(so_path) and old.get("versions") == _versions()
+            and signatures(old.get("kernels", {})) == signatures(kernels))
+
+
 def build_library(folder: str, selected=None) -> dict:
     """Compile, with ``numba.pycc``, every signature numba has compiled in this process for the
     kernels called from Python (or for ``selected``, a list of kernels) into the library of
-    ``folder``; returns ``{"kernels": k, "functions": f, "skipped": [...]}``.
+    ``folder``; returns ``{"kernels": k, "functions": f, "skipped": [...]}`` (with ``"up_to_date":
+    True`` where the library in place already holds exactly these, and nothing was compiled).
 
     Needs a C compiler and linker (``cc``) beside numba; raises ``RuntimeError`` without them. The
     files are written under temporary names and renamed into place, the manifest last."""
@@ -327,6 +344,8 @@ def build_library(folder: str, selected=None) -> dict:
         return {"kernels": 0, "functions": 0, "skipped": skipped}
     os.makedirs(folder, exist_ok=True)
     so_path, manifest_path = library_paths(folder)
+    if _library_holds(so_path, manifest_path, manifest["kernels"]):
+        return {"kernels": len(manifest["kernels"]), "functions": count, "skipped": skipped, "up_to_date": True}
     with tempfile.TemporaryDirectory(prefix="hullvib-pycc-", dir=folder) as build:
         cc.output_dir = build
         cc.output_file = os.path.basename(so_path)

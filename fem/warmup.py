@@ -191,5 +191,6 @@ def build_kernel_library() -> str:
         return f"{exc}: runs load their kernels through numba"
     finally:
         _notice["quiet"] = quiet
+    state = "up to date" if built.get("up_to_date") else f"{time.perf_counter() - t:.1f} s"
     return (f"ahead-of-time library for models up to {compiled.LIBRARY_MAX_DOFS:,} DOFs: {built['kernels']} kernels, "
-            f"{built['functions']} functions, {time.perf_counter() - t:.1f} s")
+            f"{built['functions']} functions, {state}")

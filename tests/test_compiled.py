@@ -141,7 +141,8 @@ def test_library_gives_numbas_results_without_numba_and_falls_back_for_other_typ
     library = tmp_path / "library"
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
     built = _python(BUILD, tmp_path, library, env=env)
-    assert "'kernels': 2" in built and "'functions': 2" in built
+    assert "'kernels': 2" in built and "'functions': 2" in built and "up_to_date" not in built
+    assert "'up_to_date': True" in _python(BUILD, tmp_path, library, env=env)     # the same kernels again
     lines = _python(USE, tmp_path, library, env=env).split("\n")
     assert lines[0] == "True"
     assert lines[1] == "True False"          # right results, numba never imported
