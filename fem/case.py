@@ -19,7 +19,7 @@ import tomllib
 from dataclasses import dataclass, field
 from typing import Any
 
-from .conventions import ANALYSIS_TYPES, DOF_NAMES
+from .conventions import ANALYSIS_TYPES, DOF_NAMES, SOLVER_MODULES
 from .errors import InputError
 
 __all__ = ["Case", "load_case", "merged_tables", "case_from_tables", "DOF_NAMES", "ANALYSIS_TYPES", "SCHEMA"]
@@ -76,11 +76,11 @@ def use_validation_memo(folder: str | None) -> None:
     kernel cache folder named by a fingerprint of the sources, so a change of the schema's code
     starts a new memo): a case whose merged tables were validated before is not validated again.
 
-    Validation is a function of the merged tables alone (no validator reads a file or the
-    environment), so its result for tables equal to the byte is that result again; the memo key is a
-    hash of the tables (pickled) and of the installed pydantic (:func:`hullvib.kernel_cache.package_identity`). Only successful validations are
-    kept: a case with an error always goes through the schema, which words the error. A hit skips
-    importing the schema, whose pydantic models take 0.1-0.15 s to build."""
+    Validation is a function of the merged tables and of which optional factorisation backends are
+    installed (no validator reads a file), so the memo key is a hash of the tables (pickled) and of
+    the installed pydantic, pydantic-core and backends (:func:`hullvib.kernel_cache.package_identity`).
+    Only successful validations are kept: a case with an error always goes through the schema, which
+    words the error. A hit skips importing the schema, whose pydantic models take 0.1-0.15 s to build."""
     _memo["folder"] = os.path.join(folder, "validated-cases") if folder else None
 
 
@@ -94,7 +94,8 @@ def _validated(data: dict) -> dict:
 
         from .kernel_cache import package_identity
 
-        identity = package_identity("pydantic", "pydantic_core")
+        # the schema rejects a backend that is not installed: which ones are is part of the key
+        identity = package_identity("pydantic", "pydantic_core", *SOLVER_MODULES.values())
         key = hashlib.sha256(pickle.dumps((data, identity), protocol=5)).hexdigest()
         path = os.path.join(folder, key[:40] + ".pickle")
         try:

@@ -75,11 +75,6 @@ def after_numba_import(hook) -> None:
         _after_numba.append(hook)
 
 
-def numba_loaded() -> bool:
-    """Whether numba has been imported in this process."""
-    return "numba" in sys.modules
-
-
 def __getattr__(name):
     if name == "prange":   # read by numba when it compiles a kernel (``compiled.prange``)
         return _numba().prange
@@ -170,8 +165,8 @@ class Kernel:
                 return function(*args)
         return self.dispatcher(*args, **kwargs)
 
-    def __getattr__(self, name):  # signatures, overloads, ... of numba's dispatcher
-        if name.startswith("__"):
+    def __getattr__(self, name):  # signatures, overloads, ... of numba's dispatcher (public names only)
+        if name.startswith("_"):
             raise AttributeError(name)
         return getattr(self.dispatcher, name)
 
@@ -200,11 +195,6 @@ def njit(function=None, **options):
         return kernel
 
     return declare(function) if callable(function) else declare
-
-
-def kernels() -> dict[str, Kernel]:
-    """Every kernel declared so far, by ``module:qualname``."""
-    return dict(_kernels)
 
 
 # ---------------------------------------------------------------------------- the library
@@ -259,6 +249,7 @@ def use_library(folder: str | None) -> bool:
 
 
 def library_in_use() -> bool:
+    """Whether kernel calls go to the library (one is in use and the model is small enough)."""
     return _state["library"] is not None and _state["allowed"]
 
 
@@ -267,13 +258,6 @@ def allow_library_for(n_dofs: int) -> bool:
     whether it is used."""
     _state["allowed"] = int(n_dofs) <= LIBRARY_MAX_DOFS
     return library_in_use()
-
-
-def stop_using_library() -> None:
-    _state["library"] = None
-    _state["allowed"] = True
-    for kernel in _kernels.values():
-        kernel._library = None
 
 
 def _library_holds(so_path: str, manifest_path: str, kernels: dict) -> bool:
@@ -365,5 +349,4 @@ def build_library(folder: str, selected=None) -> dict:
 
 
 __all__ = ["LIBRARY_MAX_DOFS", "Kernel", "after_numba_import", "allow_library_for", "build_library",
-           "get_num_threads", "kernels", "library_in_use", "njit", "numba_loaded", "stop_using_library",
-           "use_library"]
+           "get_num_threads", "library_in_use", "njit", "use_library"]

@@ -31,15 +31,11 @@ from typing import Annotated, Any, Literal, Union, get_args, get_origin
 from pydantic import (BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, Tag, ValidationError,
                       WithJsonSchema, field_validator, model_validator)
 
-from .conventions import ANALYSIS_TYPES, DOF_NAMES
+from .conventions import ANALYSIS_TYPES, DOF_NAMES, SOLVER_MODULES, SOLVER_NAMES
 from .errors import SchemaError
 
 MODAL_METHODS = ("lanczos", "arpack", "subspace")
 TRANSIENT_METHODS = ("direct", "modal", "craig-bampton", "auto")
-#: factorisation backends of hullvib.linalg ("auto" picks the first installed of AUTO_ORDER)
-SOLVER_NAMES = ("auto", "cholespy", "superlu", "cholmod", "pardiso")
-#: Python module each optional backend needs (hullvib.linalg imports the same ones)
-SOLVER_MODULES = {"cholespy": "cholespy", "cholmod": "sksparse", "pardiso": "pypardiso"}
 OBSTACLE_PROFILES = ("sine", "haversine", "trapezoid")
 TERRAIN_PROFILES = ("flat",) + OBSTACLE_PROFILES + ("table",)
 #: random courses, generated for both tracks together ([terrain] only)

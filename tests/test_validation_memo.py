@@ -3,6 +3,8 @@ errors always come from the schema. Reference: ``hullvib.schema.validate_case`` 
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
 import subprocess
 import sys
 import textwrap
@@ -82,3 +84,25 @@ def test_a_hit_in_a_new_process_does_not_import_the_schema(tmp_path):
         assert r.returncode == 0, r.stderr
     assert runs[0].stdout.split() == ["True", "True", "modal"]
     assert runs[1].stdout.split() == ["False", "False", "modal"]
+
+
+def test_a_backend_uninstalled_after_a_hit_is_still_an_error(memo, tmp_path, monkeypatch):
+    """The schema rejects a backend that is not installed; the memo must not hide its removal."""
+    data, _ = case_module.merged_tables(CASE)
+    data.pop("include", None)
+    data["analysis"]["solver"] = "cholmod"
+    if importlib.util.find_spec("sksparse") is not None:
+        pytest.skip("scikit-sparse is installed here")
+    with pytest.raises(InputError, match="not installed"):
+        case_module.load_case(data, base_dir=str(CASE.parent))
+    fake = tmp_path / "site"
+    (fake / "sksparse").mkdir(parents=True)
+    (fake / "sksparse" / "__init__.py").write_text("")
+    monkeypatch.syspath_prepend(str(fake))
+    importlib.invalidate_caches()
+    assert case_module.load_case(data, base_dir=str(CASE.parent)).data["analysis"]["solver"] == "cholmod"
+    assert len(list(memo.glob("*.pickle"))) == 1
+    monkeypatch.undo()
+    importlib.invalidate_caches()
+    with pytest.raises(InputError, match="not installed"):
+        case_module.load_case(data, base_dir=str(CASE.parent))
