@@ -45,7 +45,6 @@ import time
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 from hullvib import compiled
 from hullvib.compiled import get_num_threads, njit
 
@@ -74,6 +73,8 @@ class _LazyModule:
 import importlib.util as _ilu  # noqa: E402
 
 _cholespy = _LazyModule("cholespy") if _ilu.find_spec("cholespy") is not None else None
+#: SuperLU and LinearOperator (15 ms to import; a modal run on PARDISO needs neither)
+spla = _LazyModule("scipy.sparse.linalg")
 
 
 @functools.cache

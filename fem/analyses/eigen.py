@@ -30,7 +30,6 @@ import time
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 from threadpoolctl import threadpool_limits
 
 from hullvib.errors import ModelError
@@ -242,6 +241,8 @@ def eigen_arpack(K, M, nmodes: int, shift: float | None = None, solver: str = "a
         ncv = 2 * nmodes + 10 if fact.name in POSITIVE_DEFINITE_ONLY else max(2 * nmodes + 1, 20)
         ncv = min(n, ncv)
     with threadpool_limits(limits=1, user_api="blas"):
+        import scipy.sparse.linalg as spla  # ARPACK (only this solver needs it)
+
         _, vecs = spla.eigsh(K, k=nmodes, M=M, sigma=sigma, which="LM", OPinv=fact.as_operator(),
                              tol=tol, ncv=ncv, v0=v0)
     if precise:
