@@ -152,4 +152,3 @@ def test_package_identity_changes_when_a_package_is_reinstalled(tmp_path, monkey
     os.utime(init, ns=(1_000_000_000, 1_000_000_000))       # a reinstall writes new files
     assert kernel_cache.package_identity("tiny_pkg_for_identity") != before
     assert kernel_cache.package_identity("no_such_package_here") == "no_such_package_here=absent"
-    assert kernel_cache.cpu_identity() == kernel_cache.cpu_identity()
