@@ -101,9 +101,7 @@ def _validated(data: dict) -> dict:
         try:
             with open(path, "rb") as fh:
                 return pickle.load(fh)
-        except FileNotFoundError:
-            pass
-        except Exception:  # a damaged file: validated again and replaced
+        except Exception:  # not there, or damaged: validated (again) and written
             pass
     from .schema import validate_case
 

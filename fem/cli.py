@@ -141,11 +141,12 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 0
     if _OWN_PROCESS:          # before a command's case schema imports pydantic
+        from . import kernel_cache
         from .case import use_validation_memo
         from .deferred_imports import defer_asyncio
 
         defer_asyncio()
-        use_validation_memo(os.environ.get("NUMBA_CACHE_DIR"))
+        use_validation_memo(kernel_cache.folder())
     progress.configure(enabled=not args.quiet)
     route_logged_warnings()
     previous = signal.signal(signal.SIGTERM, _on_sigterm) if _main_thread() else None
@@ -202,12 +203,12 @@ def _start_up_own_process() -> None:
     (:func:`hullvib.kernel_cache.load_cached_kernels_without_refresh`)."""
     if not _OWN_PROCESS:
         return
-    from . import compiled
+    from . import compiled, kernel_cache
     from .deferred_imports import defer_numpy_submodules
     from .kernel_cache import load_cached_kernels_without_refresh
 
     defer_numpy_submodules()
-    compiled.use_library(os.environ.get("NUMBA_CACHE_DIR"))
+    compiled.use_library(kernel_cache.folder())
     compiled.after_numba_import(load_cached_kernels_without_refresh)
 
 

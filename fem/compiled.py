@@ -301,10 +301,9 @@ def build_library(folder: str, selected=None) -> dict:
     chosen = list(selected) if selected is not None else [k for k in _kernels.values() if k.called]
     cc = CC(LIBRARY_NAME)
     cc.verbose = False
-    try:
-        cc.target_cpu = numba.core.config.CPU_NAME or __import__("llvmlite.binding", fromlist=["x"]).get_host_cpu_name()
-    except Exception:  # pragma: no cover - generic code still works
-        pass
+    import llvmlite.binding as llvm
+
+    cc.target_cpu = numba.core.config.CPU_NAME or llvm.get_host_cpu_name()
     manifest = {"versions": None, "kernels": {}}
     skipped, count = [], 0
     for kernel in sorted(chosen, key=lambda k: k.key):

@@ -129,6 +129,11 @@ def configure(roots) -> str | None:
     return folder
 
 
+def folder() -> str | None:
+    """The folder :func:`configure` chose (``NUMBA_CACHE_DIR``), or None."""
+    return os.environ.get("NUMBA_CACHE_DIR") or None
+
+
 def load_cached_kernels_without_refresh() -> bool:
     """Load cached kernels without first loading numba's whole compiler registry.
 

@@ -1090,8 +1090,7 @@ class LowRankShiftedFactorization(Factorization):
         # the columns of W and a random right-hand side for the backward-error check, solved as one
         # block (the 1M-DOF hull: 2.0-2.7 s for 36 columns, 0.5 s for one more on its own); a block
         # handed on keeps this VM from touching 0.3 GB of new memory at each shift
-        shape = (self.n, r + 1)
-        B = np.empty(shape, order="F")
+        B = np.empty((self.n, r + 1), order="F")
         B[:, :r] = W.toarray()
         b = np.random.default_rng(seed).standard_normal(self.n)
         B[:, r] = b
@@ -1109,8 +1108,7 @@ class LowRankShiftedFactorization(Factorization):
         self._neg = None if neg is None else int(neg) + int(np.count_nonzero(lam < 0.0)) - (r if sigma < 0.0 else 0)
         # backward error of one solve with a random right-hand side (a singular A passes a test
         # confined to the range of W: its null space is missed there)
-        y = Y[:, r]
-        x = y + Z @ (self._Cinv @ self._mass.transpose_low_rank_times(y))
+        x = self._corrected(Y[:, r])
         res = pencil.K @ x - sigma * (pencil.M @ x) - b
         norm_k, norm_m = pencil.abs_row_sum_bounds
         norm_a = norm_k + abs(sigma) * norm_m
@@ -1127,16 +1125,19 @@ class LowRankShiftedFactorization(Factorization):
         """Columns of ``W``: the rank of the mass update."""
         return int(self._Z.shape[1])
 
-    def solve(self, b):
-        y = self.base.solve(np.asarray(b, dtype=float))
-        # Z^T b = W^T A^-1 b = W^T y (A symmetric): a product with the sparse W, not with Z
+    def _corrected(self, y: np.ndarray) -> np.ndarray:
+        """``y + Z C^-1 Z^T b`` for ``y = A^-1 b`` (a vector): ``Z^T b = W^T A^-1 b = W^T y`` (A
+        symmetric), a product with the sparse W, not with Z."""
         return y + self._Z @ (self._Cinv @ self._mass.transpose_low_rank_times(y))
+
+    def solve(self, b):
+        return self._corrected(self.base.solve(np.asarray(b, dtype=float)))
 
     def solve_columns(self, B, out=None):
         Y = np.asfortranarray(self.base.solve_columns(np.asarray(B, dtype=float), out=out))
-        H = self._Cinv @ self._mass.transpose_low_rank_times(Y)
         if Y.ndim == 1:
-            return Y + self._Z @ H
+            return self._corrected(Y)
+        H = self._Cinv @ self._mass.transpose_low_rank_times(Y)
         # Y += Z H in place (BLAS dgemm into the column-major block; lifting the one-thread BLAS
         # limit of block Lanczos around it doubled the Lanczos orthogonalisation time of the 14k hull)
         return sla.blas.dgemm(1.0, self._Z, H, beta=1.0, c=Y, overwrite_c=True)

@@ -178,9 +178,9 @@ def warmup(quiet: bool = False, size: float = 0.5) -> float:
 def build_kernel_library() -> str:
     """Compile the ahead-of-time library (:func:`hullvib.compiled.build_library`) from the kernels this
     process called, into the kernel cache folder; returns the line to print."""
-    from . import compiled
+    from . import compiled, kernel_cache
 
-    folder = os.environ.get("NUMBA_CACHE_DIR")
+    folder = kernel_cache.folder()
     if not folder:
         return "no kernel cache folder: no ahead-of-time library (runs load their kernels through numba)"
     t = time.perf_counter()
