@@ -81,6 +81,17 @@ def _python_module_ok(module: str) -> bool:
     return r.returncode == 0
 
 
+def _apt_install(package: str) -> bool:
+    """apt-get install (with an update if the first try fails), as root only; True if it succeeded."""
+    if not shutil.which("apt-get") or os.geteuid() != 0:
+        return False
+    r = subprocess.run(["apt-get", "install", "-y", "-q", package], capture_output=True)
+    if r.returncode != 0:
+        subprocess.run(["apt-get", "update", "-q"], capture_output=True)
+        r = subprocess.run(["apt-get", "install", "-y", "-q", package], capture_output=True)
+    return r.returncode == 0
+
+
 def ensure_peers(wanted, install: bool) -> dict:
     """{peer: None if usable else the reason it is not}; installs what is missing when asked."""
     status = {}
@@ -89,15 +100,16 @@ def ensure_peers(wanted, install: bool) -> dict:
             module, package = ("openseespy.opensees", "openseespy") if peer == "opensees" else ("pyfe3d", "pyfe3d")
             if not _python_module_ok(module) and install:
                 print(f"installing {package} (pip) ...", flush=True)
-                subprocess.run([sys.executable, "-m", "pip", "install", "-q", package], check=False)
+                # openseespy 3.8 needs Python 3.12: pip would otherwise fail to resolve it on 3.11
+                spec = package if peer != "opensees" or sys.version_info >= (3, 12) else "openseespy<3.8"
+                subprocess.run([sys.executable, "-m", "pip", "install", "-q", spec], check=False)
+            if peer == "opensees" and not _python_module_ok(module) and install and _apt_install("libopenblas0-pthread"):
+                print("installed OpenBLAS (apt-get) for OpenSees' libblas.so.3 / liblapack.so.3", flush=True)
             status[peer] = None if _python_module_ok(module) else f"python module {module} missing (pip install {package})"
         else:
-            if shutil.which("ccx") is None and install and shutil.which("apt-get") and os.geteuid() == 0:
+            if shutil.which("ccx") is None and install:
                 print("installing calculix-ccx (apt-get) ...", flush=True)
-                r = subprocess.run(["apt-get", "install", "-y", "-q", "calculix-ccx"], capture_output=True)
-                if r.returncode != 0:
-                    subprocess.run(["apt-get", "update", "-q"], capture_output=True)
-                    subprocess.run(["apt-get", "install", "-y", "-q", "calculix-ccx"], capture_output=True)
+                _apt_install("calculix-ccx")
             status[peer] = None if shutil.which("ccx") else "ccx missing (apt-get install calculix-ccx)"
     return status
 
@@ -196,9 +208,37 @@ def prepare_model(name: str, work: str) -> tuple[str, dict]:
     """(case path, exported arrays) of a model."""
     if name == "hull":
         case = os.path.join(ROOT, "cases", "tracked_hull", "modal.toml")
+    elif name == "hull-rigid":
+        case = write_hull_case_without_rbe3(work)
     else:
         case = box_model.write_box_case(work)
     return case, model_export.export_model(case)
+
+
+def write_hull_case_without_rbe3(work: str) -> str:
+    """The tracked hull's modal case with every mass attached in a way each peer represents exactly:
+    the masses placed at a CG (``at``) become ``distribute = "rigid"`` (an RBE2 spider: OpenSees'
+    rigidLink beam), the other masses on several nodes ``distribute = "equal"``. Written into ``work``
+    (a copy of the case files, the mesh read from the repository); returns the modal case's path."""
+    src = os.path.join(ROOT, "cases", "tracked_hull")
+    dst = os.path.join(work, "tracked_hull_without_rbe3")
+    os.makedirs(dst, exist_ok=True)
+    mesh = os.path.join(ROOT, "meshes", "tracked_hull.msh")
+    for name in os.listdir(src):
+        if name.endswith(".toml"):
+            with open(os.path.join(src, name)) as fh:
+                text = fh.read().replace('"../../meshes/tracked_hull.msh"', json.dumps(mesh))
+            if name == "hull_structure.toml":
+                head, *blocks = text.split("[[masses]]\n")
+                for i, block in enumerate(blocks):
+                    body, sep, rest = block.partition("\n\n")
+                    if "distribute =" not in body:
+                        body += '\ndistribute = "rigid"' if "\nat = " in "\n" + body else '\ndistribute = "equal"'
+                    blocks[i] = body + sep + rest
+                text = "[[masses]]\n".join([head, *blocks])
+            with open(os.path.join(dst, name), "w") as fh:
+                fh.write(text)
+    return os.path.join(dst, "modal.toml")
 
 
 def load_average() -> str:
@@ -210,7 +250,8 @@ def load_average() -> str:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--models", nargs="+", default=["hull", "box"], choices=["hull", "box"])
+    p.add_argument("--models", nargs="+", default=["hull", "box"], choices=["hull", "box", "hull-rigid"],
+                   help="hull-rigid: the hull with its masses rigidly attached or spread, no RBE3 (OpenSees has none)")
     p.add_argument("--peers", nargs="+", default=list(PEERS), choices=list(PEERS))
     p.add_argument("--repeat", type=int, default=3, help="rounds (hullvib, then each peer); median over rounds")
     p.add_argument("--no-install", action="store_true", help="do not pip / apt-get install missing peers")

@@ -176,7 +176,7 @@ def build_reduction(model: Model, K: sp.spmatrix, M: sp.spmatrix, extra_loaded: 
 
     for i, link in enumerate(model.rigid_links):
         r, c, v = rigid_link_rows(model.points, link.master, link.slaves)
-        claim(r, f"rigid_links[{i}]")
+        claim(r, link.name or f"rigid link {i}")
         rows.append(r), cols.append(c), vals.append(v)
     for i, link in enumerate(model.distributing_links):
         r, c, v = distributing_link_rows(model.points, link.reference, link.nodes, link.weights)

@@ -52,6 +52,7 @@ class RigidLink:
 
     master: int
     slaves: np.ndarray
+    name: str = ""   # what the link is, in messages ("rigid_links[3]", "mass 'turret' (rigid)")
 
 
 @dataclass
@@ -306,6 +307,7 @@ def build_model(case: Case, mesh: Mesh) -> Model:
     # masses
     point_mass = [np.zeros((n_mesh, 6))]
     rbe3: list[DistributingLink] = []
+    rigid_masses: dict[tuple, list] = {}   # node set -> (reference node, CG, label) of its rigid masses
     node_labels: dict[int, str] = {}
     mass_items = []
     n_total = n_mesh
@@ -323,7 +325,7 @@ def build_model(case: Case, mesh: Mesh) -> Model:
         elif how == "equal":
             point_mass[0][nodes, :3] += mass / len(nodes)
             mass_items.append(dict(name=label, mass=mass, node=None, at=mesh.points[nodes].mean(axis=0).tolist()))
-        else:  # "rbe3"
+        else:  # "rbe3" or "rigid": a new reference node at the mass's CG carries it
             at = np.array(m.get("at", mesh.points[nodes].mean(axis=0)), float)
             ref = n_total
             n_total += 1
@@ -332,7 +334,10 @@ def build_model(case: Case, mesh: Mesh) -> Model:
             pm[0, :3] = mass
             pm[0, 3:] = inertia
             point_mass.append(pm)
-            rbe3.append(DistributingLink(ref, nodes, np.ones(len(nodes))))
+            if how == "rigid":
+                rigid_masses.setdefault(tuple(nodes.tolist()), []).append((ref, at, label))
+            else:
+                rbe3.append(DistributingLink(ref, nodes, np.ones(len(nodes))))
             node_labels[ref] = f"mass '{label}' reference node"
             mass_items.append(dict(name=label, mass=mass, node=ref, at=at.tolist()))
 
@@ -347,9 +352,10 @@ def build_model(case: Case, mesh: Mesh) -> Model:
         key = f"rigid_links[{i}]"
         master = _single_node(case, mesh, r["master"], f"{key}.master")
         slaves = node_set(case, mesh, r["slaves"], f"{key}.slaves")
-        rbe2.append(RigidLink(master, slaves[slaves != master]))
+        rbe2.append(RigidLink(master, slaves[slaves != master], key))
 
     all_points = np.concatenate(points)
+    rbe2 = _attach_rigid_masses(rbe2, rigid_masses, all_points)
     nn = len(all_points)
     pmass = np.concatenate(point_mass)
 
@@ -439,6 +445,62 @@ def mesh_report_lines(report: dict) -> list[str]:
                        f"{', '.join(map(str, report['unused_node_ids']))}{more})")
     lines.append(f"  ignored        {'; '.join(ignored) or 'nothing'}")
     return lines
+
+
+def _attach_rigid_masses(links: list[RigidLink], rigid_masses: dict, points: np.ndarray) -> list[RigidLink]:
+    """The RBE2s of the ``distribute = "rigid"`` masses, merged with ``links``.
+
+    ``rigid_masses`` maps a node set (tuple) to its masses' (reference node, CG, label). Rigid sets that
+    share a node are one rigid body (an RBE2 ties all six DOFs), and so is a rigid set with a rigid link
+    it touches: each such group becomes one RBE2, whose master is the link's master, or else the group's
+    node nearest the masses' CG (any node gives the same rigid body). A group that touches two rigid links
+    is left to the constraints, which report the DOFs they both make dependent.
+    """
+    if not rigid_masses:
+        return links
+    sets = [np.array(k, np.int64) for k in rigid_masses]
+    items = list(rigid_masses.values())
+    parent = list(range(len(sets) + len(links)))
+
+    def root(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    members = sets + [np.concatenate([[l.master], l.slaves]).astype(np.int64) for l in links]
+    first_owner: dict[int, int] = {}
+    for i, nodes in enumerate(members):
+        for node in nodes.tolist():
+            j = first_owner.setdefault(node, i)
+            if j != i and (i < len(sets) or j < len(sets)):   # two given links are never merged here
+                parent[root(i)] = root(j)
+    groups: dict[int, list[int]] = {}
+    for i in range(len(members)):
+        groups.setdefault(root(i), []).append(i)
+    out = []
+    for group in groups.values():
+        given = [i - len(sets) for i in group if i >= len(sets)]
+        mass_sets = [i for i in group if i < len(sets)]
+        if not mass_sets or len(given) > 1:
+            out += [links[g] for g in given]
+            out += [_rigid_mass_link(sets[i], items[i], points, None) for i in mass_sets]
+            continue
+        nodes = np.unique(np.concatenate([members[i] for i in group]))
+        refs = [r for i in mass_sets for r in items[i]]
+        out.append(_rigid_mass_link(nodes, refs, points, links[given[0]] if given else None))
+    return out
+
+
+def _rigid_mass_link(nodes: np.ndarray, refs: list, points: np.ndarray, given: RigidLink | None) -> RigidLink:
+    names = ", ".join(f"'{label}'" for _, _, label in refs)
+    if given is not None:
+        master, name = given.master, f"{given.name} with rigid mass {names}"
+    else:
+        cg = np.mean([at for _, at, _ in refs], axis=0)
+        master, name = int(nodes[np.argmin(np.linalg.norm(points[nodes] - cg, axis=1))]), f"rigid mass {names}"
+    slaves = np.concatenate([nodes[nodes != master], [ref for ref, _, _ in refs]]).astype(np.int64)
+    return RigidLink(master, slaves, name)
 
 
 def _warn_left_out(case: Case, mesh: Mesh, model: Model) -> None:

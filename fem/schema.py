@@ -489,16 +489,20 @@ class Mass(Table):
 
     nodes: str = _field("Node set that carries the mass.")
     mass: float = _field("Mass, > 0.", units="kg", gt=0)
-    distribute: Literal["rbe3", "equal"] = _field(
+    distribute: Literal["rbe3", "rigid", "equal"] = _field(
         "How a mass on several nodes (or with `at`) is attached: `\"rbe3\"`: a new reference node at `at` carries "
         "the mass and `inertia`, tied to the nodes' translations by a distributing link (weighted least-squares "
-        "rigid fit, equal weights); the set's nodes should not be collinear, or the rotation about their line is "
-        "left unconstrained (set to zero). `\"equal\"`: `mass / n` on each node's translations (no `at`, no "
-        "`inertia`).", "rbe3")
-    at: Vec3 | None = _field("Position of the mass (its CG), `rbe3` only.", None, units="m", type_text="[x, y, z]",
-                             default_text="centroid of the nodes")
+        "rigid fit, equal weights), which adds no stiffness; the set's nodes should not be collinear, or the "
+        "rotation about their line is left unconstrained (set to zero). `\"rigid\"`: the reference node and the "
+        "set's nodes move as one rigid body (an RBE2 from the set's node nearest `at`, all six DOFs), which "
+        "stiffens the structure between those nodes; on a single node it is a mass offset rigidly to `at`. Rigid "
+        "masses on the same set share one link; sets of two rigid masses must not otherwise overlap. "
+        "`\"equal\"`: `mass / n` on each node's translations (no `at`, no `inertia`).", "rbe3")
+    at: Vec3 | None = _field("Position of the mass (its CG), `rbe3` or `rigid`.", None, units="m",
+                             type_text="[x, y, z]", default_text="centroid of the nodes")
     inertia: Vec3 | None = _field(
-        "The mass's own moments of inertia about its CG, global axes, each >= 0 (`rbe3` or a single node).", None,
+        "The mass's own moments of inertia about its CG, global axes, each >= 0 (`rbe3`, `rigid` or a single "
+        "node).", None,
         units="kg m^2", type_text="[Ixx, Iyy, Izz]", default_text="[0, 0, 0] (filled unless `distribute = \"equal\"`)")
     name: str | None = _field("Label in `hullvib info` and summaries.", None, default_text="the set name")
 
@@ -508,7 +512,7 @@ class Mass(Table):
             raise KeyedError("inertia", f"must not be negative, got {self.inertia}")
         if self.distribute == "equal" and (self.given("inertia") or self.given("at")):
             raise KeyedError("distribute", "'equal' spreads the mass over the nodes; 'inertia' and 'at' need "
-                                           "distribute = \"rbe3\"")
+                                           "distribute = \"rbe3\" or \"rigid\"")
         if self.inertia is None and self.distribute != "equal":
             self.inertia = [0.0, 0.0, 0.0]
         if self.name is None:

@@ -333,10 +333,12 @@ def _ring(tmp_path, centre, radius=0.5, n=8):
     return pts
 
 
+@pytest.mark.parametrize("distribute", ["rbe3", "rigid"])
 @pytest.mark.parametrize("offset", [(0.0, 0.0, 0.0), (0.1, -0.2, 0.35)], ids=["at centre", "off centre"])
-def test_rbe3_mass_on_a_ring(tmp_path, offset):
-    # A 50 kg mass with its own inertia diag(2, 3, 4) kg m^2, spread by an RBE3 over a ring of massless
-    # beams. Closed form: total mass m, CG = the mass point, inertia about the CG = its own inertia.
+def test_rbe3_mass_on_a_ring(tmp_path, offset, distribute):
+    # A 50 kg mass with its own inertia diag(2, 3, 4) kg m^2, spread by an RBE3 (or carried by an RBE2)
+    # over a ring of massless beams. Closed form: total mass m, CG = the mass point, inertia about the
+    # CG = its own inertia.
     centre = np.array([1.0, 2.0, 3.0])
     _ring(tmp_path, centre)
     at = centre + np.array(offset)
@@ -357,7 +359,7 @@ section = {{ shape = "circle", d = 0.02 }}
 [[masses]]
 nodes = "ring_nodes"
 mass = {m}
-distribute = "rbe3"
+distribute = "{distribute}"
 at = {at.tolist()}
 inertia = {inertia.tolist()}
 name = "engine"
@@ -367,7 +369,7 @@ type = "modal"
 """)
     prep = prepare(load_case(str(case)))
     info = model_summary(prep)
-    if offset == (0.0, 0.0, 0.0):  # the CLI prints exactly this summary (one CLI run is enough)
+    if offset == (0.0, 0.0, 0.0) and distribute == "rbe3":  # the CLI prints exactly this summary (one run)
         proc = run_cli("info", "--json", case)
         assert proc.returncode == 0, proc.stderr
         cli = json.loads(proc.stdout)
@@ -392,6 +394,108 @@ type = "modal"
     closed[3:, :3] = m * _skew(c)
     closed[3:, 3:] = np.diag(inertia) + m * (c @ c * np.eye(3) - np.outer(c, c))  # parallel-axis theorem
     np.testing.assert_allclose(MR, closed, rtol=0, atol=1e-9 * np.abs(closed).max())
+    if distribute == "rigid":  # the ring and the mass are one rigid body: six free DOFs in all
+        assert red.nf == 6
+
+
+def test_rigid_masses_on_overlapping_sets_are_one_body(tmp_path):
+    # Two rigid masses on node sets that share a node: an RBE2 ties all six DOFs, so the two bodies are
+    # welded at that node and the massless ring with both masses has the six DOFs of one rigid body.
+    write_mesh(tmp_path / "ring.msh", *_ring_arrays(), {"ring": {"line": np.arange(8)}},
+               {"front": [0, 1, 2, 3, 4], "back": [4, 5, 6, 7]})
+    prep = _prepare(tmp_path, """
+[mesh]
+file = "ring.msh"
+
+[materials.light]
+E = 70e9
+nu = 0.3
+
+[[beams]]
+set = "ring"
+material = "light"
+section = { shape = "circle", d = 0.02 }
+
+[[masses]]
+nodes = "front"
+mass = 10.0
+distribute = "rigid"
+at = [0.2, 0.0, 0.1]
+
+[[masses]]
+nodes = "back"
+mass = 20.0
+distribute = "rigid"
+at = [-0.2, 0.0, 0.1]
+
+[analysis]
+type = "modal"
+""")
+    assert len(prep.model.rigid_links) == 1
+    assert prep.reduction.nf == 6
+    assert prep.M.diagonal().sum() == pytest.approx(3 * 30.0, rel=1e-12)  # translations of the two masses
+
+
+def _ring_arrays(radius=0.5, n=8):
+    a = 2 * np.pi * np.arange(n) / n
+    pts = radius * np.column_stack([np.cos(a), np.sin(a), np.zeros(n)])
+    return pts, {"line": np.column_stack([np.arange(n), (np.arange(n) + 1) % n])}
+
+
+def test_rigid_offset_mass_on_a_cantilever_tip(tmp_path):
+    # A massless Euler-Bernoulli cantilever (x, length L, clamped at x = 0) carries a 5 kg mass with its own
+    # inertia at a rigid offset r = (d, 0, 0) from its tip. Reference (written here, independent of the
+    # code): the tip's exact flexibility, axial L/EA, torsion L/GJ, [[L^3/3, L^2/2], [L^2/2, L]]/EI for
+    # (v, theta_z) and the same with -L^2/2 off the diagonal for (w, theta_y) (theta_y = -w'), and the
+    # offset mass's rigid-body mass matrix S^T diag(m, m, m, J) S with u_cg = u + theta x r.
+    L, n, d = 1.0, 4, 0.3
+    dia = 0.02
+    line_mesh(tmp_path / "beam.msh", n, L)
+    m, J = 5.0, np.array([0.01, 0.02, 0.03])
+    prep = _prepare(tmp_path, f"""
+[mesh]
+file = "beam.msh"
+
+[materials.massless]
+E = {E_STEEL}
+nu = 0.3
+
+[[beams]]
+set = "members"
+material = "massless"
+section = {{ shape = "circle", d = {dia} }}
+shear = false
+
+[[masses]]
+nodes = "end"
+mass = {m}
+distribute = "rigid"
+at = [{L + d}, 0.0, 0.0]
+inertia = {J.tolist()}
+
+[[supports]]
+nodes = "start"
+fix = "all"
+
+[analysis]
+type = "modal"
+modes = 6
+""")
+    res = run_modal(prep)
+    E, G = E_STEEL, E_STEEL / 2.6
+    area, inertia = np.pi * dia**2 / 4, np.pi * dia**4 / 64
+    flex = np.zeros((6, 6))
+    flex[0, 0] = L / (E * area)
+    flex[3, 3] = L / (G * 2 * inertia)
+    for (a, b), sign in (((1, 5), 1.0), ((2, 4), -1.0)):
+        flex[a, a] = L**3 / (3 * E * inertia)
+        flex[b, b] = L / (E * inertia)
+        flex[a, b] = flex[b, a] = sign * L**2 / (2 * E * inertia)
+    S = np.eye(6)
+    S[:3, 3:] = -_skew(np.array([d, 0.0, 0.0]))
+    M_tip = S.T @ np.diag(np.r_[m, m, m, J]) @ S
+    omega2 = np.sort(np.linalg.eigvals(np.linalg.solve(flex @ M_tip, np.eye(6))).real)
+    np.testing.assert_allclose(res.frequencies_hz, np.sqrt(omega2) / (2 * np.pi), rtol=1e-8)
 
 
 def _beam_lumped_inertia(points, conn, rho, area, inertia_y, inertia_z):
