@@ -43,7 +43,6 @@ import os
 import time
 
 import numpy as np
-import scipy.linalg as sla
 import scipy.sparse as sp
 from hullvib import compiled
 from hullvib.compiled import get_num_threads, njit
@@ -1099,7 +1098,7 @@ class LowRankShiftedFactorization(Factorization):
         self._block = Y                  # Z = A^-1 W in its first r columns
         Z = self._Z
         C = np.eye(r) / sigma - self._mass.transpose_low_rank_times(Z)
-        lam, Q = sla.eigh(0.5 * (C + C.T))
+        lam, Q = np.linalg.eigh(0.5 * (C + C.T))
         scale = float(np.abs(lam).max())
         if not np.all(np.isfinite(lam)) or float(np.abs(lam).min()) <= 64.0 * r * np.finfo(float).eps * scale:
             raise ModelError(f"singular matrix: K - sigma M at sigma = {sigma:.6g} (the low-rank update is singular)")
@@ -1138,9 +1137,10 @@ class LowRankShiftedFactorization(Factorization):
         if Y.ndim == 1:
             return self._corrected(Y)
         H = self._Cinv @ self._mass.transpose_low_rank_times(Y)
-        # Y += Z H in place (BLAS dgemm into the column-major block; lifting the one-thread BLAS
-        # limit of block Lanczos around it doubled the Lanczos orthogonalisation time of the 14k hull)
-        return sla.blas.dgemm(1.0, self._Z, H, beta=1.0, c=Y, overwrite_c=True)
+        # Y += Z H in place (on one BLAS thread inside block Lanczos: lifting that limit around it
+        # doubled the Lanczos orthogonalisation time of the 14k hull)
+        Y += self._Z @ H
+        return Y
 
     def negative_pivot_count(self):
         return self._neg
@@ -1255,7 +1255,7 @@ def negative_eigenvalue_count(A, solver: str = "auto") -> int:
         if np.array_equal(lu.perm_r, lu.perm_c):
             return int(np.count_nonzero(lu.U.diagonal() < 0.0))
     if A.shape[0] <= DENSE_INERTIA_LIMIT:
-        return int(np.count_nonzero(sla.eigvalsh(A.toarray()) < 0.0))
+        return int(np.count_nonzero(np.linalg.eigvalsh(A.toarray()) < 0.0))
     raise np.linalg.LinAlgError(
         "inertia not available: the factorisation needed off-diagonal pivoting "
         "(zero diagonal entries); install pypardiso or scikit-sparse, or move the shift")

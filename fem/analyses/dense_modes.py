@@ -16,7 +16,6 @@ mass). The condensed pencil is solved by LAPACK's symmetric-definite driver
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg as sla
 import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
@@ -57,6 +56,8 @@ def dense_modes(K, M, nmodes: int, dof_name=None):
 
 
 def _dense_modes(K, M, nmodes, dof_name):
+    import scipy.linalg as sla  # 50-70 ms to import: only models small enough for the dense path use it
+
     Kd = K.toarray() if sp.issparse(K) else np.asarray(K, float)
     Md = M.toarray() if sp.issparse(M) else np.asarray(M, float)
     Kd = 0.5 * (Kd + Kd.T)
@@ -110,6 +111,8 @@ def _shift_invert_refined(K, M, X, omega2):
     negative default of :func:`hullvib.analyses.eigen.default_shift`. Unchanged if ``K - s M`` is not
     positive definite (a negative linearised stiffness).
     """
+    import scipy.linalg as sla
+
     from .eigen import default_shift
 
     s = default_shift(K, M)

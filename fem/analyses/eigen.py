@@ -28,7 +28,6 @@ import math
 import time
 
 import numpy as np
-import scipy.linalg as sla
 import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
@@ -100,11 +99,11 @@ def _projected_eigh(Ks: np.ndarray, Ms: np.ndarray, rank_tol: float = 1e-12):
     d[d == 0.0] = 1.0
     Md = Ms / np.outer(d, d)
     Kd = Ks / np.outer(d, d)
-    w, V = sla.eigh(Md)
+    w, V = np.linalg.eigh(Md)
     keep = w > rank_tol * w.max()
     T = V[:, keep] / np.sqrt(w[keep])
     Kt = T.T @ Kd @ T
-    theta, Z = sla.eigh(0.5 * (Kt + Kt.T))
+    theta, Z = np.linalg.eigh(0.5 * (Kt + Kt.T))
     return theta, (T @ Z) / d[:, None]
 
 
@@ -133,9 +132,9 @@ def _m_orthonormalise(X, MX, M, q, rng, Bl=None, MBl=None, drop_tol=1e-13):
             try:
                 for _ in range(2):
                     G = B.T @ MB
-                    L = sla.cholesky(0.5 * (G + G.T), lower=True)
-                    B = sla.solve_triangular(L, B.T, lower=True).T
-                    MB = sla.solve_triangular(L, MB.T, lower=True).T
+                    Linv = np.linalg.inv(np.linalg.cholesky(0.5 * (G + G.T)))
+                    B = B @ Linv.T
+                    MB = MB @ Linv.T
                 ok = np.abs(B.T @ MB - np.eye(q)).max() < 1e-12
                 if ok and nl:
                     ok = np.abs(MBl.T @ B).max() < 1e-12
@@ -229,6 +228,8 @@ def eigen_arpack(K, M, nmodes: int, shift: float | None = None, solver: str = "a
     K, M = _check_matrices(K, M, nmodes)
     n = K.shape[0]
     if nmodes >= n - 1:
+        import scipy.linalg as sla  # dense generalised problem of a tiny model
+
         w, V = sla.eigh(K.toarray(), M.toarray())
         return w[:nmodes], _mass_normalise(M, V[:, :nmodes])
     sigma = default_shift(K, M) if shift is None else float(shift)
@@ -382,7 +383,7 @@ def _eigen_subspace(K, M, nmodes, tol, shift, max_iter, solver, q, seed, acceler
         B = np.hstack([X[:, :nlock], Ba])
         MB = np.hstack([MX[:, :nlock], MBa])
         Kp = B.T @ (K @ B)
-        lam, Z = sla.eigh(0.5 * (Kp + Kp.T))
+        lam, Z = np.linalg.eigh(0.5 * (Kp + Kp.T))
         X, MX = B @ Z, MB @ Z
         Y = MX
         t_iter = time.perf_counter() - t_it
@@ -612,10 +613,10 @@ def _cholesky_qr(W: np.ndarray, MW: np.ndarray, G: np.ndarray | None = None, Q_o
             d = np.sqrt(np.abs(np.diag(G)))
             if not (np.all(d > 0.0) and np.all(np.isfinite(d))):
                 return None
-            L = sla.cholesky(0.5 * (G + G.T) / np.outer(d, d), lower=True)
+            L = np.linalg.cholesky(0.5 * (G + G.T) / np.outer(d, d))
             if np.diag(L).min() < 1e-7 * np.diag(L).max():
                 return None
-            step_inv = sla.solve_triangular(L, eye, lower=True).T / d[:, None]   # D^-1 L^-T
+            step_inv = np.linalg.inv(L).T / d[:, None]   # D^-1 L^-T
             Rinv = Rinv @ step_inv
             if sweep == 0:
                 Q = _gemm(W, Rinv, Q_out)
@@ -624,7 +625,7 @@ def _cholesky_qr(W: np.ndarray, MW: np.ndarray, G: np.ndarray | None = None, Q_o
         MQ = _gemm(MW, Rinv, MQ_out)
     except (np.linalg.LinAlgError, ValueError):
         return None
-    return Q, MQ, sla.solve_triangular(Rinv, eye, lower=False)
+    return Q, MQ, np.linalg.inv(Rinv)
 
 
 class _PhaseClock:
@@ -694,6 +695,7 @@ class _LanczosRun:
         self.Q = (storage if fits else np.empty((n, cap), order="F"))[:, :cap]
         self._W = np.empty((n, b), order="F")      # Op applied to the newest block
         self._MW = np.empty((n, b), order="F")     # M times it
+        self._QH = np.empty((n, b), order="F")     # a product Q H that is subtracted from it
         Mlocked = None
         if nl:
             self.Q[:, :nl] = locked
@@ -717,7 +719,7 @@ class _LanczosRun:
         """One pass ``W -= Q (Q^T M W)`` against the first ``top`` basis columns; returns (W, Q^T M W)."""
         Q = self.Q[:, :top]
         H = Q.T @ MW
-        return _gemm_update(W, Q, H), H
+        return _gemm_update(W, Q, H, self._QH), H
 
     def step(self):
         """Apply Op to the newest block, orthogonalise, append the next block."""
@@ -732,9 +734,9 @@ class _LanczosRun:
         # three-term recurrence: the coefficients on the newest block and on the one before
         A = self.MQj.T @ W
         A = 0.5 * (A + A.T)
-        W = _gemm_update(W, self.Q[:, j0:top], A)
+        W = _gemm_update(W, self.Q[:, j0:top], A, self._QH)
         if m:
-            W = _gemm_update(W, self.Q[:, j0 - b:j0], self.R.T)
+            W = _gemm_update(W, self.Q[:, j0 - b:j0], self.R.T, self._QH)
         MW = csr_times_block(M, W, out=self._MW)
         G0 = W.T @ MW
         W, H = self._reorthogonalise(W, MW, top)
@@ -779,7 +781,7 @@ class _LanczosRun:
         m, b = self.m, self.b
         with self.clock("orthogonalisation"):
             T = self.T[:m, :m]
-            theta, S = sla.eigh(0.5 * (T + T.T))
+            theta, S = np.linalg.eigh(0.5 * (T + T.T))
             res = np.linalg.norm(self.R @ S[m - b:m, :], axis=0)
         return theta, S, res
 
@@ -787,24 +789,20 @@ class _LanczosRun:
         return self.Q[:, self.nl:self.nl + self.m] @ S
 
 
-def _gemm_update(W: np.ndarray, Q: np.ndarray, H: np.ndarray) -> np.ndarray:
-    """``W - Q H``, in place when W is column-major (BLAS dgemm with beta = 1)."""
-    if W.flags.f_contiguous and Q.flags.f_contiguous and W.dtype == np.float64:
-        return sla.blas.dgemm(-1.0, Q, H, beta=1.0, c=W, overwrite_c=True)
-    W -= Q @ H
+def _gemm_update(W: np.ndarray, Q: np.ndarray, H: np.ndarray, work: np.ndarray | None = None) -> np.ndarray:
+    """``W - Q H`` in place (``work``: an array of W's shape and layout to hold ``Q H``)."""
+    if work is not None and work.shape == W.shape:
+        np.subtract(W, np.matmul(Q, H, out=work), out=W)
+    else:
+        W -= Q @ H
     return W
 
 
 def _gemm(W: np.ndarray, S: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """``W S`` for a thin W, column-major (into ``out`` when given: a column-major float array of the
     result's shape that is not W's memory)."""
-    if W.flags.f_contiguous and W.dtype == np.float64:
-        if out is not None:
-            return sla.blas.dgemm(1.0, W, S, beta=0.0, c=out, overwrite_c=True)
-        return sla.blas.dgemm(1.0, W, S)
     if out is not None:
-        np.matmul(W, S, out=out)
-        return out
+        return np.matmul(W, S, out=out)
     return np.asfortranarray(W @ S)
 
 
@@ -890,6 +888,8 @@ def eigen_lanczos(K, M, nmodes: int, shift: float | None = None, solver: str = "
     p = nmodes
     if n <= 4 * p + 20 or nmodes >= n - 1:  # tiny model: dense, then the count at the upper shift
         M = M.tocsr()
+        import scipy.linalg as sla  # dense generalised problem of a tiny model
+
         w, V = sla.eigh(K.toarray(), M.toarray())
         omega2, phi = w[:p], _mass_normalise(M, V[:, :p])
         sigma2 = _upper_shift(K, M, omega2, rel_gap)

@@ -16,7 +16,6 @@ Definitions (mass-normalised modes, ``phi^T M phi = I``; e.g. Chopra, *Dynamics 
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg as sla
 
 
 def rigid_body_vectors(coords, ref_point, ndof_per_node: int = 6) -> np.ndarray:
@@ -124,7 +123,7 @@ def _clusters(freq, rel_tol, zero_tol):
 def _m_orthonormal_basis(V, M):
     """Orthonormal basis (in the M or Euclidean inner product) of the columns of V."""
     G = V.T @ _weighted(V, M)
-    w, U = sla.eigh(0.5 * (G + G.T))
+    w, U = np.linalg.eigh(0.5 * (G + G.T))
     keep = w > 1e-12 * max(w.max(), 1e-300)
     return V @ (U[:, keep] / np.sqrt(w[keep]))
 
@@ -138,7 +137,7 @@ def subspace_mac(phi_a, phi_b, M=None) -> np.ndarray:
     """
     A = _m_orthonormal_basis(np.asarray(phi_a, dtype=float), M)
     B = _m_orthonormal_basis(np.asarray(phi_b, dtype=float), M)
-    s = sla.svdvals(A.T @ _weighted(B, M))
+    s = np.linalg.svd(A.T @ _weighted(B, M), compute_uv=False)
     return np.clip(s, 0.0, 1.0) ** 2
 
 
