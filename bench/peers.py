@@ -216,10 +216,9 @@ def prepare_model(name: str, work: str) -> tuple[str, dict]:
 
 
 def write_hull_case_without_rbe3(work: str) -> str:
-    """The tracked hull's modal case with every mass attached in a way each peer represents exactly:
-    the masses placed at a CG (``at``) become ``distribute = "rigid"`` (an RBE2 spider: OpenSees'
-    rigidLink beam), the other masses on several nodes ``distribute = "equal"``. Written into ``work``
-    (a copy of the case files, the mesh read from the repository); returns the modal case's path."""
+    """The tracked hull's modal case with every mass attached in a way each peer represents exactly
+    (:func:`masses_without_rbe3`), written into ``work`` (a copy of the case files, the mesh read from
+    the repository); returns the modal case's path."""
     src = os.path.join(ROOT, "cases", "tracked_hull")
     dst = os.path.join(work, "tracked_hull_without_rbe3")
     os.makedirs(dst, exist_ok=True)
@@ -228,17 +227,22 @@ def write_hull_case_without_rbe3(work: str) -> str:
         if name.endswith(".toml"):
             with open(os.path.join(src, name)) as fh:
                 text = fh.read().replace('"../../meshes/tracked_hull.msh"', json.dumps(mesh))
-            if name == "hull_structure.toml":
-                head, *blocks = text.split("[[masses]]\n")
-                for i, block in enumerate(blocks):
-                    body, sep, rest = block.partition("\n\n")
-                    if "distribute =" not in body:
-                        body += '\ndistribute = "rigid"' if "\nat = " in "\n" + body else '\ndistribute = "equal"'
-                    blocks[i] = body + sep + rest
-                text = "[[masses]]\n".join([head, *blocks])
             with open(os.path.join(dst, name), "w") as fh:
-                fh.write(text)
+                fh.write(masses_without_rbe3(text) if name == "hull_structure.toml" else text)
     return os.path.join(dst, "modal.toml")
+
+
+def masses_without_rbe3(text: str) -> str:
+    """A case file's ``[[masses]]`` with no distributing link: those placed at a CG (``at``) become
+    ``distribute = "rigid"`` (an RBE2 spider: OpenSees' rigidLink beam), the other masses on several
+    nodes ``distribute = "equal"``; masses that name their ``distribute`` keep it."""
+    head, *blocks = text.split("[[masses]]\n")
+    for i, block in enumerate(blocks):
+        body, sep, rest = block.partition("\n\n")
+        if "distribute =" not in body:
+            body += '\ndistribute = "rigid"' if "\nat = " in "\n" + body else '\ndistribute = "equal"'
+        blocks[i] = body + sep + rest
+    return "[[masses]]\n".join([head, *blocks])
 
 
 def load_average() -> str:
