@@ -355,7 +355,6 @@ def build_model(case: Case, mesh: Mesh) -> Model:
         rbe2.append(RigidLink(master, slaves[slaves != master], key))
 
     all_points = np.concatenate(points)
-    rbe2 = _attach_rigid_masses(rbe2, rigid_masses, all_points)
     nn = len(all_points)
     pmass = np.concatenate(point_mass)
 
@@ -364,6 +363,8 @@ def build_model(case: Case, mesh: Mesh) -> Model:
         key = f"supports[{i}]"
         nodes = node_set(case, mesh, s["nodes"], f"{key}.nodes")
         supports.append(Support(s["nodes"], nodes, _dof_list(s["fix"]), s.get("driven")))
+    supported = np.unique(np.concatenate([s.nodes for s in supports])) if supports else np.zeros(0, np.int64)
+    rbe2 = _attach_rigid_masses(rbe2, rigid_masses, all_points, supported)
 
     force = np.zeros(6 * nn)
     gravity = np.zeros(3)
@@ -447,14 +448,16 @@ def mesh_report_lines(report: dict) -> list[str]:
     return lines
 
 
-def _attach_rigid_masses(links: list[RigidLink], rigid_masses: dict, points: np.ndarray) -> list[RigidLink]:
+def _attach_rigid_masses(links: list[RigidLink], rigid_masses: dict, points: np.ndarray,
+                         supported: np.ndarray) -> list[RigidLink]:
     """The RBE2s of the ``distribute = "rigid"`` masses, merged with ``links``.
 
     ``rigid_masses`` maps a node set (tuple) to its masses' (reference node, CG, label). Rigid sets that
     share a node are one rigid body (an RBE2 ties all six DOFs), and so is a rigid set with a rigid link
-    it touches: each such group becomes one RBE2, whose master is the link's master, or else the group's
-    node nearest the masses' CG (any node gives the same rigid body). A group that touches two rigid links
-    is left to the constraints, which report the DOFs they both make dependent.
+    it touches: each such group becomes one RBE2, whose master is the link's master, or else a supported
+    node of the group (a slave's DOFs cannot be supported), or else the group's node nearest the masses'
+    CG (any node gives the same rigid body). A group that touches two rigid links is left to the
+    constraints, which report the DOFs they both make dependent.
     """
     if not rigid_masses:
         return links
@@ -484,21 +487,25 @@ def _attach_rigid_masses(links: list[RigidLink], rigid_masses: dict, points: np.
         mass_sets = [i for i in group if i < len(sets)]
         if not mass_sets or len(given) > 1:
             out += [links[g] for g in given]
-            out += [_rigid_mass_link(sets[i], items[i], points, None) for i in mass_sets]
+            out += [_rigid_mass_link(sets[i], items[i], points, None, supported) for i in mass_sets]
             continue
         nodes = np.unique(np.concatenate([members[i] for i in group]))
         refs = [r for i in mass_sets for r in items[i]]
-        out.append(_rigid_mass_link(nodes, refs, points, links[given[0]] if given else None))
+        out.append(_rigid_mass_link(nodes, refs, points, links[given[0]] if given else None, supported))
     return out
 
 
-def _rigid_mass_link(nodes: np.ndarray, refs: list, points: np.ndarray, given: RigidLink | None) -> RigidLink:
+def _rigid_mass_link(nodes: np.ndarray, refs: list, points: np.ndarray, given: RigidLink | None,
+                     supported: np.ndarray) -> RigidLink:
     names = ", ".join(f"'{label}'" for _, _, label in refs)
     if given is not None:
         master, name = given.master, f"{given.name} with rigid mass {names}"
     else:
+        held = np.intersect1d(nodes, supported)
+        candidates = held if len(held) else nodes
         cg = np.mean([at for _, at, _ in refs], axis=0)
-        master, name = int(nodes[np.argmin(np.linalg.norm(points[nodes] - cg, axis=1))]), f"rigid mass {names}"
+        master = int(candidates[np.argmin(np.linalg.norm(points[candidates] - cg, axis=1))])
+        name = f"rigid mass {names}"
     slaves = np.concatenate([nodes[nodes != master], [ref for ref, _, _ in refs]]).astype(np.int64)
     return RigidLink(master, slaves, name)
 

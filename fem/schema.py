@@ -494,7 +494,7 @@ class Mass(Table):
         "the mass and `inertia`, tied to the nodes' translations by a distributing link (weighted least-squares "
         "rigid fit, equal weights), which adds no stiffness; the set's nodes should not be collinear, or the "
         "rotation about their line is left unconstrained (set to zero). `\"rigid\"`: the reference node and the "
-        "set's nodes move as one rigid body (an RBE2 from the set's node nearest `at`, all six DOFs), which "
+        "set's nodes move as one rigid body (an RBE2, all six DOFs, from a supported node of the set, else from the node nearest `at`), which "
         "stiffens the structure between those nodes; on a single node it is a mass offset rigidly to `at`. Rigid "
         "masses on the same set share one link; sets of two rigid masses must not otherwise overlap. "
         "`\"equal\"`: `mass / n` on each node's translations (no `at`, no `inertia`).", "rbe3")

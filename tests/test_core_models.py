@@ -436,6 +436,55 @@ type = "modal"
     assert prep.M.diagonal().sum() == pytest.approx(3 * 30.0, rel=1e-12)  # translations of the two masses
 
 
+def test_rigid_mass_with_a_supported_node_holds_its_set(tmp_path):
+    # A massless Euler-Bernoulli beam 0-1-2-3 along x (1 m elements), clamped at node 0; a rigid 5 kg mass on
+    # nodes {0, 1} welds node 1 to the clamp (the supported node is the link's master), and a 2 kg point
+    # mass sits at node 3. Reference: a cantilever of length L = 2 m clamped at node 1 with a tip mass m,
+    # omega^2 = 3 E I / (m L^3) in both bending planes (Blevins, Table 6-2, massless beam).
+    dia, m, L = 0.02, 2.0, 2.0
+    pts = np.column_stack([np.arange(4.0), np.zeros(4), np.zeros(4)])
+    write_mesh(tmp_path / "beam.msh", pts, {"line": np.array([[0, 1], [1, 2], [2, 3]])},
+               {"members": {"line": np.arange(3)}}, {"clamp": [0], "welded": [0, 1], "tip": [3]})
+    prep = _prepare(tmp_path, f"""
+[mesh]
+file = "beam.msh"
+
+[materials.massless]
+E = {E_STEEL}
+nu = 0.3
+
+[[beams]]
+set = "members"
+material = "massless"
+section = {{ shape = "circle", d = {dia} }}
+shear = false
+
+[[masses]]
+nodes = "welded"
+mass = 5.0
+distribute = "rigid"
+at = [0.5, 0.0, 0.2]
+
+[[masses]]
+nodes = "tip"
+mass = {m}
+
+[[supports]]
+nodes = "clamp"
+fix = "all"
+
+[analysis]
+type = "modal"
+modes = 2
+""")
+    link = prep.model.rigid_links[0]
+    assert link.master == 0 and 1 in link.slaves
+    res = run_modal(prep)
+    inertia = np.pi * dia**4 / 64
+    f_ref = np.sqrt(3 * E_STEEL * inertia / (m * L**3)) / (2 * np.pi)
+    np.testing.assert_allclose(res.frequencies_hz, [f_ref, f_ref], rtol=1e-8)
+
+
 def _ring_arrays(radius=0.5, n=8):
     a = 2 * np.pi * np.arange(n) / n
     pts = radius * np.column_stack([np.cos(a), np.sin(a), np.zeros(n)])
