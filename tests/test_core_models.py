@@ -325,12 +325,33 @@ type = "static"
 
 
 # --------------------------------------------------------------------------- RBE3 and mass properties
-def _ring(tmp_path, centre, radius=0.5, n=8):
+def _ring_arrays(radius=0.5, n=8, centre=(0.0, 0.0, 0.0)):
+    """(points, cells) of a ring of ``n`` 2-node cells in a plane z = const."""
     a = 2 * np.pi * np.arange(n) / n
-    pts = centre + radius * np.column_stack([np.cos(a), np.sin(a), np.zeros(n)])
-    conn = np.column_stack([np.arange(n), (np.arange(n) + 1) % n])
-    write_mesh(tmp_path / "ring.msh", pts, {"line": conn}, {"ring": {"line": np.arange(n)}}, {"ring_nodes": np.arange(n)})
+    pts = np.asarray(centre, float) + radius * np.column_stack([np.cos(a), np.sin(a), np.zeros(n)])
+    return pts, {"line": np.column_stack([np.arange(n), (np.arange(n) + 1) % n])}
+
+
+def _ring(tmp_path, centre, radius=0.5, n=8):
+    pts, cells = _ring_arrays(radius, n, centre)
+    write_mesh(tmp_path / "ring.msh", pts, cells, {"ring": {"line": np.arange(n)}}, {"ring_nodes": np.arange(n)})
     return pts
+
+
+#: massless light-alloy beams on the cell set 'ring' of ring.msh
+LIGHT_RING = """
+[mesh]
+file = "ring.msh"
+
+[materials.light]
+E = 70e9
+nu = 0.3
+
+[[beams]]
+set = "ring"
+material = "light"
+section = { shape = "circle", d = 0.02 }
+"""
 
 
 @pytest.mark.parametrize("distribute", ["rbe3", "rigid"])
@@ -343,19 +364,7 @@ def test_rbe3_mass_on_a_ring(tmp_path, offset, distribute):
     _ring(tmp_path, centre)
     at = centre + np.array(offset)
     m, inertia = 50.0, np.array([2.0, 3.0, 4.0])
-    case = write_case(tmp_path / "case.toml", f"""
-[mesh]
-file = "ring.msh"
-
-[materials.light]
-E = 70e9
-nu = 0.3
-
-[[beams]]
-set = "ring"
-material = "light"
-section = {{ shape = "circle", d = 0.02 }}
-
+    case = write_case(tmp_path / "case.toml", LIGHT_RING + f"""
 [[masses]]
 nodes = "ring_nodes"
 mass = {m}
@@ -403,19 +412,7 @@ def test_rigid_masses_on_overlapping_sets_are_one_body(tmp_path):
     # welded at that node and the massless ring with both masses has the six DOFs of one rigid body.
     write_mesh(tmp_path / "ring.msh", *_ring_arrays(), {"ring": {"line": np.arange(8)}},
                {"front": [0, 1, 2, 3, 4], "back": [4, 5, 6, 7]})
-    prep = _prepare(tmp_path, """
-[mesh]
-file = "ring.msh"
-
-[materials.light]
-E = 70e9
-nu = 0.3
-
-[[beams]]
-set = "ring"
-material = "light"
-section = { shape = "circle", d = 0.02 }
-
+    prep = _prepare(tmp_path, LIGHT_RING + """
 [[masses]]
 nodes = "front"
 mass = 10.0
@@ -436,16 +433,9 @@ type = "modal"
     assert prep.M.diagonal().sum() == pytest.approx(3 * 30.0, rel=1e-12)  # translations of the two masses
 
 
-def test_rigid_mass_with_a_supported_node_holds_its_set(tmp_path):
-    # A massless Euler-Bernoulli beam 0-1-2-3 along x (1 m elements), clamped at node 0; a rigid 5 kg mass on
-    # nodes {0, 1} welds node 1 to the clamp (the supported node is the link's master), and a 2 kg point
-    # mass sits at node 3. Reference: a cantilever of length L = 2 m clamped at node 1 with a tip mass m,
-    # omega^2 = 3 E I / (m L^3) in both bending planes (Blevins, Table 6-2, massless beam).
-    dia, m, L = 0.02, 2.0, 2.0
-    pts = np.column_stack([np.arange(4.0), np.zeros(4), np.zeros(4)])
-    write_mesh(tmp_path / "beam.msh", pts, {"line": np.array([[0, 1], [1, 2], [2, 3]])},
-               {"members": {"line": np.arange(3)}}, {"clamp": [0], "welded": [0, 1], "tip": [3]})
-    prep = _prepare(tmp_path, f"""
+def _massless_beam(dia: float) -> str:
+    """Case text of massless Euler-Bernoulli beams of circular section on the cell set 'members' of beam.msh."""
+    return f"""
 [mesh]
 file = "beam.msh"
 
@@ -458,7 +448,19 @@ set = "members"
 material = "massless"
 section = {{ shape = "circle", d = {dia} }}
 shear = false
+"""
 
+
+def test_rigid_mass_with_a_supported_node_holds_its_set(tmp_path):
+    # A massless Euler-Bernoulli beam 0-1-2-3 along x (1 m elements), clamped at node 0; a rigid 5 kg mass on
+    # nodes {0, 1} welds node 1 to the clamp (the supported node is the link's master), and a 2 kg point
+    # mass sits at node 3. Reference: a cantilever of length L = 2 m clamped at node 1 with a tip mass m,
+    # omega^2 = 3 E I / (m L^3) in both bending planes (Blevins, Table 6-2, massless beam).
+    dia, m, L = 0.02, 2.0, 2.0
+    pts = np.column_stack([np.arange(4.0), np.zeros(4), np.zeros(4)])
+    write_mesh(tmp_path / "beam.msh", pts, {"line": np.array([[0, 1], [1, 2], [2, 3]])},
+               {"members": {"line": np.arange(3)}}, {"clamp": [0], "welded": [0, 1], "tip": [3]})
+    prep = _prepare(tmp_path, _massless_beam(dia) + f"""
 [[masses]]
 nodes = "welded"
 mass = 5.0
@@ -485,12 +487,6 @@ modes = 2
     np.testing.assert_allclose(res.frequencies_hz, [f_ref, f_ref], rtol=1e-8)
 
 
-def _ring_arrays(radius=0.5, n=8):
-    a = 2 * np.pi * np.arange(n) / n
-    pts = radius * np.column_stack([np.cos(a), np.sin(a), np.zeros(n)])
-    return pts, {"line": np.column_stack([np.arange(n), (np.arange(n) + 1) % n])}
-
-
 def test_rigid_offset_mass_on_a_cantilever_tip(tmp_path):
     # A massless Euler-Bernoulli cantilever (x, length L, clamped at x = 0) carries a 5 kg mass with its own
     # inertia at a rigid offset r = (d, 0, 0) from its tip. Reference (written here, independent of the
@@ -501,20 +497,7 @@ def test_rigid_offset_mass_on_a_cantilever_tip(tmp_path):
     dia = 0.02
     line_mesh(tmp_path / "beam.msh", n, L)
     m, J = 5.0, np.array([0.01, 0.02, 0.03])
-    prep = _prepare(tmp_path, f"""
-[mesh]
-file = "beam.msh"
-
-[materials.massless]
-E = {E_STEEL}
-nu = 0.3
-
-[[beams]]
-set = "members"
-material = "massless"
-section = {{ shape = "circle", d = {dia} }}
-shear = false
-
+    prep = _prepare(tmp_path, _massless_beam(dia) + f"""
 [[masses]]
 nodes = "end"
 mass = {m}
