@@ -85,7 +85,7 @@ class Model:
     force: np.ndarray                        # (6 nn,) nodal forces and moments
     gravity: np.ndarray                      # (3,) m/s^2
     node_labels: dict[int, str] = field(default_factory=dict)  # reference nodes -> description
-    mass_items: list[dict] = field(default_factory=list)       # lumped masses as given, for reports
+    mass_items: list[dict] = field(default_factory=list)       # lumped masses as given (how attached), for reports
     mesh: Mesh | None = None
 
     @property
@@ -321,10 +321,12 @@ def build_model(case: Case, mesh: Mesh) -> Model:
         if len(nodes) == 1 and "at" not in m:
             point_mass[0][nodes[0], :3] += mass
             point_mass[0][nodes[0], 3:] += inertia
-            mass_items.append(dict(name=label, mass=mass, node=int(nodes[0]), at=mesh.points[nodes[0]].tolist()))
+            mass_items.append(dict(name=label, mass=mass, node=int(nodes[0]), at=mesh.points[nodes[0]].tolist(),
+                                   attached="node"))
         elif how == "equal":
             point_mass[0][nodes, :3] += mass / len(nodes)
-            mass_items.append(dict(name=label, mass=mass, node=None, at=mesh.points[nodes].mean(axis=0).tolist()))
+            mass_items.append(dict(name=label, mass=mass, node=None, at=mesh.points[nodes].mean(axis=0).tolist(),
+                                   attached="equal"))
         else:  # "rbe3" or "rigid": a new reference node at the mass's CG carries it
             at = np.array(m.get("at", mesh.points[nodes].mean(axis=0)), float)
             ref = n_total
@@ -339,7 +341,7 @@ def build_model(case: Case, mesh: Mesh) -> Model:
             else:
                 rbe3.append(DistributingLink(ref, nodes, np.ones(len(nodes))))
             node_labels[ref] = f"mass '{label}' reference node"
-            mass_items.append(dict(name=label, mass=mass, node=ref, at=at.tolist()))
+            mass_items.append(dict(name=label, mass=mass, node=ref, at=at.tolist(), attached=how))
 
     for i, d in enumerate(case.get("distributing_links", [])):
         key = f"distributing_links[{i}]"

@@ -133,7 +133,8 @@ def format_info(info: dict) -> str:
         lines.append("  lumped masses")
         for m in info["lumped_masses"]:
             at = m["at"]
-            lines.append(f"    {m['name']:<24} {m['mass']:>10.6g} kg at ({at[0]:.4g}, {at[1]:.4g}, {at[2]:.4g}) m")
+            how = {"rbe3": ", distributing link", "rigid": ", rigid", "equal": ", spread equally"}.get(m.get("attached"), "")
+            lines.append(f"    {m['name']:<24} {m['mass']:>10.6g} kg at ({at[0]:.4g}, {at[1]:.4g}, {at[2]:.4g}) m{how}")
     cg = info["cg_m"]
     lines.append(f"  total mass     {info['total_mass_kg']:.9g} kg")
     lines.append(f"  CG             ({cg[0]:.6g}, {cg[1]:.6g}, {cg[2]:.6g}) m")

@@ -388,6 +388,7 @@ type = "modal"
     np.testing.assert_allclose(info["cg_m"], at, rtol=0, atol=1e-9 * np.linalg.norm(at))
     np.testing.assert_allclose(info["inertia_cg_kg_m2"], np.diag(inertia), rtol=0, atol=1e-9 * inertia.max())
     assert info["reference_nodes"] == 1
+    assert info["lumped_masses"][0]["attached"] == distribute
     # the same through the reduced model: rigid motion of the ring drives the reference node rigidly
     # (T_f R_f = R), so the reduced mass matrix carries exactly the mass's rigid-body mass matrix
     red = prep.reduction
