@@ -186,9 +186,10 @@ def build_reduction(model: Model, K: sp.spmatrix, M: sp.spmatrix, extra_loaded: 
     fixed = model.fixed_dofs()
     bad = np.intersect1d(fixed, dependent)
     if len(bad):
-        raise ModelError(f"support on a DOF that {owner[int(bad[0])]} makes dependent: {model.dof_name(int(bad[0]))} "
-                         "(support the link's master or independent nodes instead; the nodes of a rigid mass "
-                         "may include one supported node)")
+        dof = int(bad[0])
+        raise ModelError(f"support on a DOF that {owner[dof]} makes dependent: {model.dof_name(dof)} (support "
+                         "the link's master or independent nodes instead; the nodes of a rigid mass may include "
+                         "one supported node)")
 
     # (sorted, unique arrays: assume_unique skips a hash-based unique of 1M ids, 0.86 s each at 1M DOFs)
     independent = np.setdiff1d(np.arange(ndof), dependent, assume_unique=True)

@@ -52,7 +52,7 @@ class RigidLink:
 
     master: int
     slaves: np.ndarray
-    name: str = ""   # what the link is, in messages ("rigid_links[3]", "mass 'turret' (rigid)")
+    name: str = ""   # what the link is, in messages ("rigid_links[3]", "rigid mass 'turret'")
 
 
 @dataclass

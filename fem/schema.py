@@ -494,10 +494,11 @@ class Mass(Table):
         "the mass and `inertia`, tied to the nodes' translations by a distributing link (weighted least-squares "
         "rigid fit, equal weights), which adds no stiffness; the set's nodes should not be collinear, or the "
         "rotation about their line is left unconstrained (set to zero). `\"rigid\"`: the reference node and the "
-        "set's nodes move as one rigid body (an RBE2, all six DOFs, from a supported node of the set, else from the node nearest `at`), which "
-        "stiffens the structure between those nodes; on a single node it is a mass offset rigidly to `at`. Rigid "
-        "masses on the same set share one link; sets of two rigid masses must not otherwise overlap. "
-        "`\"equal\"`: `mass / n` on each node's translations (no `at`, no `inertia`).", "rbe3")
+        "set's nodes move as one rigid body (an RBE2 of all six DOFs, from a supported node of the set if it has "
+        "one, else from the node nearest `at`), which stiffens the structure between those nodes; on a single "
+        "node it is a mass offset rigidly to `at`. Rigid sets that share a node, or touch a `[[rigid_links]]` "
+        "link, are one rigid body. `\"equal\"`: `mass / n` on each node's translations (no `at`, no "
+        "`inertia`).", "rbe3")
     at: Vec3 | None = _field("Position of the mass (its CG), `rbe3` or `rigid`.", None, units="m",
                              type_text="[x, y, z]", default_text="centroid of the nodes")
     inertia: Vec3 | None = _field(
