@@ -40,16 +40,11 @@ sys.stderr.write(r.stderr)
 """
 
 
-def prepare_case(folder: str, size: float | None, solver: str | None = None) -> tuple[str, dict]:
-    """Write mesh, model.toml and modal.toml into ``folder``; return the modal case path and mesh counts."""
-    from hullvib.vehicles.tracked_hull import DEFAULT_SIZE, write_tracked_hull_mesh
-
-    mesh_path = os.path.join(folder, "tracked_hull.msh")
-    t0 = time.perf_counter()
-    info = write_tracked_hull_mesh(mesh_path, size=size or DEFAULT_SIZE)
-    info["mesh_time_s"] = time.perf_counter() - t0
-    # the case files include one another (modal -> model -> hull; ../apg_blocks.toml): copy them
-    # all, with the same layout, and point every [mesh] file at the new mesh
+def copy_hull_cases(folder: str, mesh_path: str, transform=None) -> str:
+    """Copy the tracked hull's case files into ``folder`` with every ``[mesh] file`` pointing at
+    ``mesh_path``; returns the copy of ``cases/tracked_hull``. The case files include one another
+    (modal -> model -> hull; ../apg_blocks.toml), so all are copied with the same layout.
+    ``transform(name, text) -> text``, if given, rewrites each file on the way."""
     cases = os.path.dirname(CASE_DIR)
     case_dir = os.path.join(folder, "tracked_hull")
     os.makedirs(case_dir, exist_ok=True)
@@ -60,8 +55,22 @@ def prepare_case(folder: str, size: float | None, solver: str | None = None) -> 
             with open(os.path.join(src, name)) as fh:
                 text = fh.read()
             text = re.sub(r'(\[mesh\]\s*\nfile\s*=\s*)"[^"]*"', lambda m: m.group(1) + json.dumps(mesh_path), text)
+            if transform is not None:
+                text = transform(name, text)
             with open(os.path.join(dst, name), "w") as fh:
                 fh.write(text)
+    return case_dir
+
+
+def prepare_case(folder: str, size: float | None, solver: str | None = None) -> tuple[str, dict]:
+    """Write mesh, model.toml and modal.toml into ``folder``; return the modal case path and mesh counts."""
+    from hullvib.vehicles.tracked_hull import DEFAULT_SIZE, write_tracked_hull_mesh
+
+    mesh_path = os.path.join(folder, "tracked_hull.msh")
+    t0 = time.perf_counter()
+    info = write_tracked_hull_mesh(mesh_path, size=size or DEFAULT_SIZE)
+    info["mesh_time_s"] = time.perf_counter() - t0
+    case_dir = copy_hull_cases(folder, mesh_path)
     with open(os.path.join(case_dir, "modal.toml")) as fh:
         modal = fh.read()
     if solver is not None:  # [analysis] is the last table of modal.toml

@@ -50,9 +50,11 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 HELPERS = os.path.join(ROOT, "bench", "peers")
 sys.path.insert(0, HELPERS)
+sys.path.insert(0, os.path.join(ROOT, "bench"))
 
 import box_model  # noqa: E402
 import calculix_input  # noqa: E402
+from hull_modal import copy_hull_cases  # noqa: E402
 import model_export  # noqa: E402
 
 N_MODES = 25
@@ -219,17 +221,10 @@ def write_hull_case_without_rbe3(work: str) -> str:
     """The tracked hull's modal case with every mass attached in a way each peer represents exactly
     (:func:`masses_without_rbe3`), written into ``work`` (a copy of the case files, the mesh read from
     the repository); returns the modal case's path."""
-    src = os.path.join(ROOT, "cases", "tracked_hull")
-    dst = os.path.join(work, "tracked_hull_without_rbe3")
-    os.makedirs(dst, exist_ok=True)
     mesh = os.path.join(ROOT, "meshes", "tracked_hull.msh")
-    for name in os.listdir(src):
-        if name.endswith(".toml"):
-            with open(os.path.join(src, name)) as fh:
-                text = fh.read().replace('"../../meshes/tracked_hull.msh"', json.dumps(mesh))
-            with open(os.path.join(dst, name), "w") as fh:
-                fh.write(masses_without_rbe3(text) if name == "hull_structure.toml" else text)
-    return os.path.join(dst, "modal.toml")
+    case_dir = copy_hull_cases(work, mesh, lambda name, text: masses_without_rbe3(text)
+                               if name == "hull_structure.toml" else text)
+    return os.path.join(case_dir, "modal.toml")
 
 
 def masses_without_rbe3(text: str) -> str:

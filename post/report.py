@@ -119,6 +119,10 @@ def format_mode_table(result) -> str:
     return "\n".join(lines)
 
 
+#: how a lumped mass is attached (``Model.mass_items[...]["attached"]``), as ``hullvib info`` says it
+ATTACHMENT_WORDS = {"rbe3": ", distributing link", "rigid": ", rigid", "equal": ", spread equally"}
+
+
 def format_info(info: dict) -> str:
     lines = [f"{info['title']}",
              f"  nodes          {info['nodes']}" + (f" (+{info['reference_nodes']} reference nodes)"
@@ -133,7 +137,7 @@ def format_info(info: dict) -> str:
         lines.append("  lumped masses")
         for m in info["lumped_masses"]:
             at = m["at"]
-            how = {"rbe3": ", distributing link", "rigid": ", rigid", "equal": ", spread equally"}.get(m.get("attached"), "")
+            how = ATTACHMENT_WORDS.get(m.get("attached"), "")
             lines.append(f"    {m['name']:<24} {m['mass']:>10.6g} kg at ({at[0]:.4g}, {at[1]:.4g}, {at[2]:.4g}) m{how}")
     cg = info["cg_m"]
     lines.append(f"  total mass     {info['total_mass_kg']:.9g} kg")

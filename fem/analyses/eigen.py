@@ -175,6 +175,15 @@ def _m_orthonormalise(X, MX, M, q, rng, Bl=None, MBl=None, drop_tol=1e-13):
     return B[:, nl:], MB[:, nl:]
 
 
+def _dense_lowest(K, M, p: int):
+    """(all eigenvalues ascending, the ``p`` lowest mass-normalised modes) of a tiny model by LAPACK's
+    dense generalised solver."""
+    import scipy.linalg as sla  # 50-75 ms to import: only tiny models take this path
+
+    w, V = sla.eigh(K.toarray(), M.toarray())
+    return w, _mass_normalise(M, V[:, :p])
+
+
 def _mass_normalise(M, phi: np.ndarray) -> np.ndarray:
     norms = np.sqrt(np.einsum("ij,ij->j", phi, M @ phi))
     return phi / norms
@@ -228,10 +237,8 @@ def eigen_arpack(K, M, nmodes: int, shift: float | None = None, solver: str = "a
     K, M = _check_matrices(K, M, nmodes)
     n = K.shape[0]
     if nmodes >= n - 1:
-        import scipy.linalg as sla  # dense generalised problem of a tiny model
-
-        w, V = sla.eigh(K.toarray(), M.toarray())
-        return w[:nmodes], _mass_normalise(M, V[:, :nmodes])
+        w, phi = _dense_lowest(K, M, nmodes)
+        return w[:nmodes], phi
     sigma = default_shift(K, M) if shift is None else float(shift)
     name = ARPACK_AUTO_SOLVER if solver == "auto" else solver
     # a shift <= 0 lies below the spectrum of K >= 0: K - sigma M is positive definite
@@ -789,13 +796,9 @@ class _LanczosRun:
         return self.Q[:, self.nl:self.nl + self.m] @ S
 
 
-def _gemm_update(W: np.ndarray, Q: np.ndarray, H: np.ndarray, work: np.ndarray | None = None) -> np.ndarray:
+def _gemm_update(W: np.ndarray, Q: np.ndarray, H: np.ndarray, work: np.ndarray) -> np.ndarray:
     """``W - Q H`` in place (``work``: an array of W's shape and layout to hold ``Q H``)."""
-    if work is not None and work.shape == W.shape:
-        np.subtract(W, np.matmul(Q, H, out=work), out=W)
-    else:
-        W -= Q @ H
-    return W
+    return np.subtract(W, np.matmul(Q, H, out=work), out=W)
 
 
 def _gemm(W: np.ndarray, S: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
@@ -888,10 +891,8 @@ def eigen_lanczos(K, M, nmodes: int, shift: float | None = None, solver: str = "
     p = nmodes
     if n <= 4 * p + 20 or nmodes >= n - 1:  # tiny model: dense, then the count at the upper shift
         M = M.tocsr()
-        import scipy.linalg as sla  # dense generalised problem of a tiny model
-
-        w, V = sla.eigh(K.toarray(), M.toarray())
-        omega2, phi = w[:p], _mass_normalise(M, V[:, :p])
+        w, phi = _dense_lowest(K, M, p)
+        omega2 = w[:p]
         sigma2 = _upper_shift(K, M, omega2, rel_gap)
         fact = factorize(_shifted(K, M, sigma2), solver=solver, check_singular=False, positive_definite=False)
         info = {"shifts": [sigma2], "factorizations": 1, "solves": 0, "basis": [], "backend": fact.name}
