@@ -999,6 +999,59 @@ def csr_times_block(A, X, out: np.ndarray | None = None) -> np.ndarray:
     return out
 
 
+#: largest share of rows with off-diagonal entries for which :class:`BlockProduct` splits a matrix
+#: into its diagonal and the block of those rows
+NEARLY_DIAGONAL_MAX_ROW_SHARE = 0.25
+
+
+class BlockProduct:
+    """``A @ X`` for one matrix and many blocks of vectors ``X`` (n, k), set up once.
+
+    A lumped mass matrix is diagonal but for the rows of the nodes that distributed masses are
+    spread over. When at most :data:`NEARLY_DIAGONAL_MAX_ROW_SHARE` of the rows hold off-diagonal
+    entries (and the matrix has fewer than :data:`PARALLEL_PRODUCT_MIN_ROWS` rows) the product is
+    ``diag(A) X`` plus the off-diagonal block on those rows and columns, gathered and scattered:
+    no copy of the block to row-major and back, as scipy's product makes (12 columns: 0.39 ms
+    against 0.85 ms for the default hull's mass, 0.06 ms against 0.57 ms for a diagonal one of
+    14,823 rows). Otherwise, and for single vectors, it is
+    :func:`csr_times_block`. A :class:`SparsePlusLowRank` keeps its low-rank term.
+    """
+
+    def __init__(self, A):
+        self.A = A
+        self.low_rank = A if isinstance(A, SparsePlusLowRank) else None
+        S = A.sparse if self.low_rank is not None else A
+        self._split = None
+        n = S.shape[0]
+        if sp.issparse(S) and S.format == "csr" and S.shape[0] == S.shape[1] and n < PARALLEL_PRODUCT_MIN_ROWS:
+            diagonal = np.asarray(S.diagonal(), dtype=float)
+            off = sp.csr_matrix(S - sp.diags(diagonal, format="csr"), dtype=float)
+            off.eliminate_zeros()
+            rows = np.flatnonzero(np.diff(off.indptr))
+            if rows.size <= NEARLY_DIAGONAL_MAX_ROW_SHARE * n:
+                cols = np.unique(off.indices)
+                self._split = (diagonal[:, None], rows, cols, sp.csr_matrix(off[rows][:, cols]))
+
+    @property
+    def shape(self):
+        return self.A.shape
+
+    def __call__(self, X, out: np.ndarray | None = None) -> np.ndarray:
+        """``A X``, column-major (into ``out`` as :func:`csr_times_block`)."""
+        if self._split is None or np.ndim(X) != 2:
+            return csr_times_block(self.A, X, out)
+        diagonal, rows, cols, block = self._split
+        Xf = np.asfortranarray(X, dtype=float)
+        if not _is_output_for(out, Xf):
+            out = np.empty(Xf.shape, order="F")
+        np.multiply(diagonal, Xf, out=out)
+        if rows.size:
+            out[rows] += block @ Xf[cols]
+        if self.low_rank is not None:
+            self.low_rank.add_low_rank_times(self.low_rank.transpose_low_rank_times(Xf), out)
+        return out
+
+
 class ShiftedPencil:
     """``K - sigma M`` for many shifts sigma on one sparsity pattern.
 
@@ -1263,6 +1316,7 @@ def negative_eigenvalue_count(A, solver: str = "auto") -> int:
 
 __all__ = [
     "AUTO_ORDER",
+    "BlockProduct",
     "POSITIVE_DEFINITE_ONLY",
     "Factorization",
     "LowRankShiftedFactorization",

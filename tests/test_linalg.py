@@ -451,6 +451,37 @@ def test_csr_times_block_matches_scipy_and_dense(monkeypatch, threshold):
         assert not row_major.any()
 
 
+def test_block_product_of_a_nearly_diagonal_matrix():
+    # BlockProduct splits a lumped-mass-like matrix (diagonal but for a few coupled rows) into its
+    # diagonal and the coupled block; reference: the dense product (1e-14 of the entries' scale)
+    from hullvib.linalg import BlockProduct, SparsePlusLowRank
+
+    rng = np.random.default_rng(11)
+    n = 400
+    coupled = np.sort(rng.choice(n, 30, replace=False))
+    C = rng.standard_normal((30, 30))
+    dense = np.diag(rng.uniform(1.0, 2.0, n))
+    dense[np.ix_(coupled, coupled)] += C @ C.T          # a symmetric block on 30 rows and columns
+    A = sp.csr_matrix(dense)
+    W = sp.csc_matrix(rng.standard_normal((n, 2)) * (rng.uniform(size=(n, 1)) < 0.05))
+    X = np.asfortranarray(rng.standard_normal((n, 9)))
+    scale = (np.abs(dense) @ np.abs(X)).max()
+    product = BlockProduct(A)
+    assert product._split is not None and product._split[1].size == 30
+    out = np.full((n, 9), np.nan, order="F")
+    assert product(X, out=out) is out
+    np.testing.assert_allclose(out, dense @ X, rtol=0, atol=1e-14 * scale)
+    np.testing.assert_allclose(product(X[:, 0]), dense @ X[:, 0], rtol=0, atol=1e-14 * scale)
+    with_low_rank = BlockProduct(SparsePlusLowRank(A, W))
+    full = dense + (W @ W.T).toarray()
+    np.testing.assert_allclose(with_low_rank(X), full @ X, rtol=0, atol=1e-14 * (np.abs(full) @ np.abs(X)).max())
+    # a matrix coupled on most rows keeps the plain product
+    B = random_symmetric(n, 0.05, 4).tocsr()
+    plain = BlockProduct(B)
+    assert plain._split is None
+    np.testing.assert_array_equal(plain(X), B @ X)
+
+
 def test_csr_times_block_in_a_forked_child(monkeypatch):
     # a child forked after the parent ran the parallel product (numba's GNU OpenMP layer aborts such
     # a child if it uses OpenMP again) still multiplies, serially, to scipy's result

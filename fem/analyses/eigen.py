@@ -32,8 +32,8 @@ import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
 from hullvib.errors import ModelError
-from hullvib.linalg import (POSITIVE_DEFINITE_ONLY, LowRankShiftedFactorization, ShiftedPencil, SparsePlusLowRank,
-                            assembled, available_solvers, csr_times_block, factorize, factorize_shifted,
+from hullvib.linalg import (POSITIVE_DEFINITE_ONLY, BlockProduct, LowRankShiftedFactorization, ShiftedPencil,
+                            SparsePlusLowRank, assembled, available_solvers, factorize, factorize_shifted,
                             negative_eigenvalue_count)
 
 log = logging.getLogger(__name__)
@@ -688,9 +688,11 @@ class _LanczosRun:
     products with ``M`` are taken of the new block only.
     """
 
-    def __init__(self, M, fact, V0, locked, max_basis, rng, storage=None):
+    def __init__(self, M, fact, V0, locked, max_basis, rng, storage=None, M_times=None):
         n = M.shape[0]
         self.M, self.fact, self.rng = M, fact, rng
+        #: ``M @ X`` for blocks (:class:`hullvib.linalg.BlockProduct`, set up once per solve)
+        self.M_times = M_times if M_times is not None else BlockProduct(M)
         self.nl = nl = 0 if locked is None else locked.shape[1]
         self.b = b = V0.shape[1]
         cap = nl + max_basis + b
@@ -706,8 +708,8 @@ class _LanczosRun:
         Mlocked = None
         if nl:
             self.Q[:, :nl] = locked
-            Mlocked = csr_times_block(M, locked)
-        Q0, MQ0 = _m_orthonormalise(V0, csr_times_block(M, V0), M, b, rng, locked, Mlocked)
+            Mlocked = self.M_times(locked)
+        Q0, MQ0 = _m_orthonormalise(V0, self.M_times(V0), M, b, rng, locked, Mlocked)
         del Mlocked
         self.Q[:, nl:nl + b] = Q0
         self.MQj = np.array(MQ0, order="F")  # M times the newest block (overwritten by each step)
@@ -733,7 +735,7 @@ class _LanczosRun:
         nl, m, b = self.nl, self.m, self.b
         j0 = nl + m
         top = j0 + b                         # columns in the basis (locked + Lanczos)
-        M = self.M
+        M, M_times = self.M, self.M_times
         with self.clock("solves"):
             W = self.fact.solve_columns(self.MQj, out=self._W)
         self.solves += b
@@ -744,17 +746,17 @@ class _LanczosRun:
         W = _gemm_update(W, self.Q[:, j0:top], A, self._QH)
         if m:
             W = _gemm_update(W, self.Q[:, j0 - b:j0], self.R.T, self._QH)
-        MW = csr_times_block(M, W, out=self._MW)
+        MW = M_times(W, out=self._MW)
         G0 = W.T @ MW
         W, H = self._reorthogonalise(W, MW, top)
         # Gram matrix after the pass, W^T M W - H^T H (Q M-orthonormal): a column that lost more than
         # half its M-norm squared (0.7 of the norm) gets a second pass ("twice is enough")
         G1 = G0 - H.T @ H
         if np.any(np.diag(G1) < 0.49 * np.diag(G0)):
-            MW = csr_times_block(M, W, out=self._MW)
+            MW = M_times(W, out=self._MW)
             W, H2 = self._reorthogonalise(W, MW, top)
             H += H2
-        MW = csr_times_block(M, W, out=self._MW)
+        MW = M_times(W, out=self._MW)
         # the block column of T (the locked rows are dropped: Op is deflated against them)
         Hl = H[nl:, :]
         Hl[m:m + b] += A
@@ -769,7 +771,7 @@ class _LanczosRun:
         qr = _cholesky_qr(W, MW, Q_out=Q_next, MQ_out=self.MQj)
         if qr is None:
             Qb = self.Q[:, :top]
-            Qn, MQn = _m_orthonormalise(W, MW, M, b, self.rng, Qb, csr_times_block(M, Qb))
+            Qn, MQn = _m_orthonormalise(W, MW, M, b, self.rng, Qb, M_times(Qb))
             self.R = MQn.T @ W
         else:
             Qn, MQn, self.R = qr             # Op Q_j = ... + Q_(j+1) R
@@ -965,7 +967,8 @@ def _eigen_lanczos(K, M, p, shift, solver, tol, block, max_basis, seed, precise,
     # --- run A at the low shift: until all p wanted pairs are within move_tol
     # the basis storage has room for the locked modes too: the runs at the upper shift reuse it
     storage = np.empty((n, max_basis + b + p), order="F")
-    run = _LanczosRun(M, fact, rng.uniform(-1.0, 1.0, (n, b)), None, max_basis, rng, storage)
+    M_times = BlockProduct(M)
+    run = _LanczosRun(M, fact, rng.uniform(-1.0, 1.0, (n, b)), None, max_basis, rng, storage, M_times)
     basis = []
     while True:
         run.step()
@@ -1034,7 +1037,7 @@ def _eigen_lanczos(K, M, p, shift, solver, tol, block, max_basis, seed, precise,
         bmax = int(min(n - found.shape[1] - V0.shape[1], max_basis))
         if bmax < V0.shape[1]:
             break
-        run = _LanczosRun(M, fact, V0, found, bmax, rng, storage)
+        run = _LanczosRun(M, fact, V0, found, bmax, rng, storage, M_times)
         while True:
             run.step()
             theta, S, res = run.ritz()
