@@ -28,7 +28,8 @@ RIGID_NAMES = ("surge", "sway", "bounce", "roll", "pitch", "yaw")
 EFF_MASS_COLUMNS = ("eff_mass_x", "eff_mass_y", "eff_mass_z", "eff_mass_rx", "eff_mass_ry", "eff_mass_rz")
 
 
-def classify_modes(model, M, phi: np.ndarray, omega2: np.ndarray, cg, rigid_threshold: float = 0.5) -> dict:
+def classify_modes(model, M, phi: np.ndarray, omega2: np.ndarray, cg, rigid_threshold: float = 0.5,
+                   K=None) -> dict:
     """Per-mode columns of modes.csv.
 
     Parameters
@@ -38,6 +39,8 @@ def classify_modes(model, M, phi: np.ndarray, omega2: np.ndarray, cg, rigid_thre
     phi : (ndof, n) mass-normalised modes on the full DOFs
     omega2 : (n,) eigenvalues (rad/s)^2
     cg : (3,) centre of gravity the rotations are taken about (m)
+    K : (ndof, ndof) full assembled stiffness, optional: spares recomputing one set's element
+        matrices (:func:`hullvib.modes.strain_energy_by_set`)
 
     Returns
     -------
@@ -59,7 +62,7 @@ def classify_modes(model, M, phi: np.ndarray, omega2: np.ndarray, cg, rigid_thre
     direction = np.argmax(share, axis=0)
     fmax = np.sqrt(np.abs(omega2).max()) if len(omega2) else 1.0
     zero = np.sqrt(np.abs(omega2)) <= max(1e-6 * fmax, 2 * np.pi * 1e-4)
-    strain = strain_energy_by_set(model, phi) if model.element_sets else np.zeros((0, len(omega2)))
+    strain = strain_energy_by_set(model, phi, K=K) if model.element_sets else np.zeros((0, len(omega2)))
     kinetic = kinetic_energy_by_set(model, phi, M, M_phi)
     structural = {int(s) for kind in ("beam", "quad", "tria") if kind in model.groups
                   for s in np.unique(model.groups[kind].set_id)}

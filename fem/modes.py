@@ -18,24 +18,33 @@ from .elements.kinds import ELEMENT_KINDS
 ENERGY_CHUNK_BYTES = 16 * 2**20
 
 
-def strain_energy_by_set(model, phi: np.ndarray, chunk: int | None = None) -> np.ndarray:
+def strain_energy_by_set(model, phi: np.ndarray, chunk: int | None = None, K=None) -> np.ndarray:
     """(nsets, n) strain energy 1/2 phi^T K_e phi summed per element set, for each mode.
 
     Element stiffnesses from the kinds with strain energy in :data:`hullvib.elements.kinds.ELEMENT_KINDS`,
     ``chunk`` elements at a time (default: as many as keep each temporary within
-    :data:`ENERGY_CHUNK_BYTES`).
+    :data:`ENERGY_CHUNK_BYTES`). With ``K``, the model's assembled stiffness
+    (:func:`hullvib.assembly.assemble_model`: the sum of those element matrices), the set whose
+    element matrices cost the most is not recomputed: its energy is ``1/2 phi^T K phi`` less the
+    other sets' (a model of one set makes no element matrices at all).
     """
     nmodes = phi.shape[1]
     energy = np.zeros((len(model.element_sets), nmodes))
     P = model.points
-    for kind, g in model.groups.items():
-        spec = ELEMENT_KINDS.get(kind)
-        if spec is None or not spec.strain_energy:
-            continue
+    groups = [(kind, g, ELEMENT_KINDS[kind]) for kind, g in model.groups.items()
+              if kind in ELEMENT_KINDS and ELEMENT_KINDS[kind].strain_energy]
+    remainder = -1
+    if K is not None and groups:
+        work = np.zeros(len(model.element_sets))
+        for _, g, _ in groups:
+            np.add.at(work, g.set_id, (6.0 * g.conn.shape[1]) ** 2)
+        remainder = int(np.argmax(work))
+    for kind, g, spec in groups:
         nd = 6 * g.conn.shape[1]
         step = chunk or max(1, ENERGY_CHUNK_BYTES // (8 * nd * max(nd, nmodes)))
-        for s in range(0, g.n, step):
-            sl = slice(s, min(s + step, g.n))
+        todo = np.flatnonzero(g.set_id != remainder)
+        for s in range(0, todo.size, step):
+            sl = todo[s:s + step]
             conn = g.conn[sl]
             ke = spec.stiffness(P[conn], {k: v[sl] for k, v in g.props.items()})
             ue = phi[element_dof_map(conn)]              # (ne, nd, n)
@@ -43,6 +52,9 @@ def strain_energy_by_set(model, phi: np.ndarray, chunk: int | None = None) -> np
             # three-operand einsum it replaces took 5x longer on 20,000 elements (2.9 s at 1M DOFs)
             e = 0.5 * (ue * np.matmul(ke, ue)).sum(axis=1)
             np.add.at(energy, g.set_id[sl], e)
+    if remainder >= 0:
+        total = 0.5 * np.einsum("in,in->n", phi, K @ phi)
+        energy[remainder] = total - energy.sum(axis=0)
     return energy
 
 

@@ -99,3 +99,9 @@ def test_rigid_motion_has_no_strain_energy_and_no_element_forces():
     for chunk in (None, 1, 3):  # the default memory-sized chunks, one element and three at a time
         assert np.allclose(strain_energy_by_set(model, v, chunk=chunk).sum(axis=0),
                            0.5 * np.einsum("in,in->n", v, K @ v), rtol=1e-10)
+    # with K the costliest set (here the plate) comes from 1/2 v^T K v less the others; the other
+    # sets are the element kernels' (cross-check of the two ways, 1e-10 of the total energy)
+    by_kernels = strain_energy_by_set(model, v)
+    with_K = strain_energy_by_set(model, v, K=K)
+    total = 0.5 * np.einsum("in,in->n", v, K @ v)
+    np.testing.assert_allclose(with_K, by_kernels, rtol=0, atol=1e-10 * np.abs(total).max())

@@ -147,7 +147,7 @@ def run_modal(prep):
         timings["sturm_check"] = time.perf_counter() - t2
         summary["sturm_check"] = sc
     t3 = time.perf_counter()
-    table = classify_modes(model, prep.M, phi_full, omega2, prep.massprops.cg)
+    table = classify_modes(model, prep.M, phi_full, omega2, prep.massprops.cg, K=prep.K)
     timings["classification"] = time.perf_counter() - t3
     summary["kinds"] = list(table["kind"])
     return ModalResult(frequencies_hz=freq, omega2=omega2, shapes=shapes, method=opt["method"], solver=solver_name,
