@@ -16,15 +16,16 @@ solve of its effective matrix ``K_eff = K + M / (beta dt^2)`` with each installe
 in symmetric mode), a single-precision
 Cholesky factor with 0-3 steps of iterative refinement in double (error against the double
 solve), the whole direct integration with each backend (probe histories against the
-cholespy run, relative to their peak), and the modal path (25 modes: eigen time, stepping
-time, history error against the direct run). CPU and wall times are both printed: on a shared
+cholespy run, relative to their peak), and the modal path (25 modes, or each count of
+``--hull-modes``: eigen time, stepping time, displacement and acceleration history error against
+the direct run). CPU and wall times are both printed: on a shared
 machine the CPU time is the steadier figure.
 
 Usage::
 
     python bench/newmark_steps.py                 # 15k and 150k DOFs
     python bench/newmark_steps.py --sizes 15k --steps 300
-    python bench/newmark_steps.py --hull [--hull-steps 1000]
+    python bench/newmark_steps.py --hull [--hull-steps 1000] [--hull-modes 25 100 300 600]
 """
 
 from __future__ import annotations
@@ -134,18 +135,22 @@ def _hull_case(steps: int, **analysis) -> dict:
     return data
 
 
-def _history_error(a: dict, b: dict) -> float:
-    """Largest |a - b| over the probe displacement and acceleration histories, relative to each one's peak."""
+DISPLACEMENTS = ("ux", "uy", "uz")
+ACCELERATIONS = ("ax", "ay", "az")
+
+
+def _history_error(a: dict, b: dict, quantities=DISPLACEMENTS + ACCELERATIONS) -> float:
+    """Largest |a - b| over the probe histories of ``quantities``, relative to each one's peak."""
     worst = 0.0
     for name, x in a.items():
-        if name.rsplit(".", 1)[1] in ("ux", "uy", "uz", "ax", "ay", "az"):
+        if name.rsplit(".", 1)[1] in quantities:
             peak = float(np.abs(x).max())
             if peak > 0:
                 worst = max(worst, float(np.abs(np.asarray(b[name]) - x).max()) / peak)
     return worst
 
 
-def hull(steps: int, reps: int = 200) -> None:
+def hull(steps: int, reps: int = 200, modes=(25,)) -> None:
     """The tracked-hull bump: solves of K_eff by backend and precision, direct runs, the modal path."""
     import cholespy
     import scipy.sparse.linalg as spla
@@ -230,13 +235,16 @@ def hull(steps: int, reps: int = 200) -> None:
             print(f"direct {other} vs cholespy histories: "
                   f"{_history_error(runs['cholespy'].columns, runs[other].columns):.1e} of peak")
     ref = next(iter(runs.values()))
-    c0 = time.process_time()
-    modal = api.run(api.prepare(api.load(_hull_case(steps, method="modal", modes=25),
-                                         base_dir=os.path.dirname(HULL_BUMP))))
-    info = modal.summary["solver_info"]
-    print(f"modal, 25 modes: eigen {modal.timings.get('eigen', float('nan')):.2f} s, stepping "
-          f"{info.get('loop_seconds', float('nan')):.2f} s wall, run CPU {time.process_time() - c0:.1f} s; "
-          f"histories vs direct {_history_error(ref.columns, modal.columns):.1e} of peak")
+    for n in modes:
+        c0 = time.process_time()
+        modal = api.run(api.prepare(api.load(_hull_case(steps, method="modal", modes=n),
+                                             base_dir=os.path.dirname(HULL_BUMP))))
+        info = modal.summary["solver_info"]
+        print(f"modal, {n} modes up to {max(modal.summary['modal_frequencies_hz']):.1f} Hz: eigen "
+              f"{modal.timings.get('eigen', float('nan')):.2f} s, stepping {info.get('loop_seconds', float('nan')):.2f} s "
+              f"wall, run CPU {time.process_time() - c0:.1f} s; probe histories vs direct (largest difference over "
+              f"each one's peak): displacements {_history_error(ref.columns, modal.columns, DISPLACEMENTS):.1e}, "
+              f"accelerations {_history_error(ref.columns, modal.columns, ACCELERATIONS):.1e}", flush=True)
     print(f"load average {os.getloadavg()[0]:.2f}")
 
 
@@ -244,13 +252,15 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--hull", action="store_true", help="the tracked-hull bump instead of the grid model")
     ap.add_argument("--hull-steps", type=int, default=1000)
+    ap.add_argument("--hull-modes", type=int, nargs="+", default=[25],
+                    help="mode counts of the modal runs compared with the direct one")
     ap.add_argument("--sizes", default="15k,150k")
     ap.add_argument("--steps", type=int, default=1300)
     ap.add_argument("--modes", type=int, default=25)
     ap.add_argument("--child", nargs=3, metavar=("SIZE", "PATH", "OUTDIR"), help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.hull:
-        hull(args.hull_steps)
+        hull(args.hull_steps, modes=args.hull_modes)
         return
     if args.child:
         print(json.dumps(child(args.child[0], args.child[1], args.steps, args.modes, args.child[2])))

@@ -108,6 +108,18 @@ duration = {DURATION}
     return path
 
 
+def _rigid_plate_inertia():
+    """(mass, pitch inertia about y through x = 1) of the plate's lumped masses (see below)."""
+    x = np.linspace(0.0, 2.0, 9)
+    wx = np.full(9, 0.25)
+    wx[[0, -1]] = 0.125
+    plate_mass = PLATE_RHO * PLATE_T * 1.5 * 2.0
+    m_heave = plate_mass + PLATE_MASS
+    I_pitch = (PLATE_RHO * PLATE_T * 1.5 * np.sum(wx * (x - 1.0) ** 2) + PLATE_MASS / 63 * 7 * np.sum((x - 1.0) ** 2)
+               + PLATE_RHO * PLATE_T**3 / 12 * 3.0)
+    return m_heave, I_pitch
+
+
 def _rigid_plate_reference():
     """Heave z and pitch p (uz = z + p (x - 1)) of the rigid plate; returns t, uz/vz/az at x = 1 and x = 2.
 
@@ -116,13 +128,7 @@ def _rigid_plate_reference():
     inertia rho t^3 / 12 per area about y. Corner springs kz at x = 0 and x = 2 (x - 1 = -+1), so
     heave and pitch decouple: m z'' + 4 kz z = kz sum(zg), I p'' + 4 kz p = kz sum((x - 1) zg).
     """
-    x = np.linspace(0.0, 2.0, 9)
-    wx = np.full(9, 0.25)
-    wx[[0, -1]] = 0.125
-    plate_mass = PLATE_RHO * PLATE_T * 1.5 * 2.0
-    m_heave = plate_mass + PLATE_MASS
-    I_pitch = (PLATE_RHO * PLATE_T * 1.5 * np.sum(wx * (x - 1.0) ** 2) + PLATE_MASS / 63 * 7 * np.sum((x - 1.0) ** 2)
-               + PLATE_RHO * PLATE_T**3 / 12 * 3.0)
+    m_heave, I_pitch = _rigid_plate_inertia()
     nsteps = int(round(DURATION / DT))
     t = DT * np.arange(nsteps + 1)
 
@@ -158,6 +164,16 @@ def test_rigid_plate_on_springs_matches_heave_pitch_oscillators(tmp_path, method
             assert scale > 0
             err = np.abs(h[f"{probe}.{comp}"] - expected).max() / scale
             assert err < 2e-3, (probe, comp, err)
+    if method == "modal":
+        # summary.json names the superposed modes; among them are the rigid plate's heave and pitch
+        # on the four corner springs, sqrt(4 kz / m) and sqrt(4 kz / I) (the plate's own flexibility
+        # lowers them by ~(f_rigid / f_flex)^2 / 2 ~ 1e-4)
+        with open(tmp_path / "out" / "summary.json") as fh:
+            f = np.array(json.load(fh)["modal_frequencies_hz"])
+        m_heave, I_pitch = _rigid_plate_inertia()
+        assert f.shape == (modes,) and np.all(np.diff(f) >= 0)
+        for omega in (np.sqrt(4 * SPRING_KZ / m_heave), np.sqrt(4 * SPRING_KZ / I_pitch)):
+            assert np.abs(f / (omega / (2 * np.pi)) - 1).min() < 1e-3, (omega / (2 * np.pi), f[:4])
 
 
 def test_direct_and_modal_superposition_agree_on_a_plate(tmp_path):
