@@ -688,11 +688,11 @@ class _LanczosRun:
     products with ``M`` are taken of the new block only.
     """
 
-    def __init__(self, M, fact, V0, locked, max_basis, rng, storage=None, M_times=None):
+    def __init__(self, M, M_times, fact, V0, locked, max_basis, rng, storage=None):
         n = M.shape[0]
         self.M, self.fact, self.rng = M, fact, rng
         #: ``M @ X`` for blocks (:class:`hullvib.linalg.BlockProduct`, set up once per solve)
-        self.M_times = M_times if M_times is not None else BlockProduct(M)
+        self.M_times = M_times
         self.nl = nl = 0 if locked is None else locked.shape[1]
         self.b = b = V0.shape[1]
         cap = nl + max_basis + b
@@ -968,7 +968,7 @@ def _eigen_lanczos(K, M, p, shift, solver, tol, block, max_basis, seed, precise,
     # the basis storage has room for the locked modes too: the runs at the upper shift reuse it
     storage = np.empty((n, max_basis + b + p), order="F")
     M_times = BlockProduct(M)
-    run = _LanczosRun(M, fact, rng.uniform(-1.0, 1.0, (n, b)), None, max_basis, rng, storage, M_times)
+    run = _LanczosRun(M, M_times, fact, rng.uniform(-1.0, 1.0, (n, b)), None, max_basis, rng, storage)
     basis = []
     while True:
         run.step()
@@ -1037,7 +1037,7 @@ def _eigen_lanczos(K, M, p, shift, solver, tol, block, max_basis, seed, precise,
         bmax = int(min(n - found.shape[1] - V0.shape[1], max_basis))
         if bmax < V0.shape[1]:
             break
-        run = _LanczosRun(M, fact, V0, found, bmax, rng, storage, M_times)
+        run = _LanczosRun(M, M_times, fact, V0, found, bmax, rng, storage)
         while True:
             run.step()
             theta, S, res = run.ritz()
