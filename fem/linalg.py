@@ -1032,10 +1032,6 @@ class BlockProduct:
                 cols = np.unique(off.indices)
                 self._split = (diagonal[:, None], rows, cols, sp.csr_matrix(off[rows][:, cols]))
 
-    @property
-    def shape(self):
-        return self.A.shape
-
     def __call__(self, X, out: np.ndarray | None = None) -> np.ndarray:
         """``A X``, column-major (into ``out`` as :func:`csr_times_block`)."""
         if self._split is None or np.ndim(X) != 2:

@@ -500,7 +500,9 @@ def run_transient(prep: PreparedModel, setup: TransientSetup | None = None, prog
     if method_reason:
         summary["method_reason"] = method_reason
     if method == "modal":  # the superposed modes: the response above the highest is left out
-        summary["modal_frequencies_hz"] = (np.sqrt(np.clip(omega2, 0.0, None)) / (2.0 * np.pi)).tolist()
+        from .analyses.modal_quantities import frequencies_hz
+
+        summary["modal_frequencies_hz"] = frequencies_hz(omega2).tolist()
     if method == "craig-bampton":
         # a copy: a kept report stays as built
         summary["craig_bampton"] = finish_craig_bampton_report(dict(cb_info), cb_full)

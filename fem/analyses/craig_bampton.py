@@ -49,6 +49,7 @@ import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
 from hullvib.analyses.eigen import eigen_lanczos
+from hullvib.analyses.modal_quantities import frequencies_hz
 from hullvib.errors import ModelError
 from hullvib.linalg import factorize, find_singular_dofs
 
@@ -108,7 +109,7 @@ class CraigBamptonBasis:
     @property
     def frequencies_hz(self) -> np.ndarray:
         """(r,) frequencies of the reduced system [Hz] (negative round-off roots give 0)."""
-        return np.sqrt(np.maximum(self.omega2, 0.0)) / (2.0 * np.pi)
+        return frequencies_hz(self.omega2)
 
     def reduce_matrix(self, A) -> np.ndarray:
         """``T^T A T`` (r, r) dense, for a sparse or dense (n, n) ``A`` (e.g. a damping matrix)."""

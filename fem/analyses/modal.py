@@ -17,6 +17,7 @@ import scipy.sparse as sp
 
 from .. import progress
 from ..errors import InputError
+from .modal_quantities import frequencies_hz
 
 
 def solve_modes(K_ff, M_ff, nmodes, method="arpack", solver="auto", shift=None, tol=None):
@@ -121,7 +122,7 @@ def run_modal(prep):
                                             opt["tol"])
     timings["eigen"] = time.perf_counter() - t0
     omega2 = np.where(np.abs(omega2) < 1e-12 * max(np.abs(omega2).max(), 1.0), 0.0, omega2)
-    freq = np.sqrt(np.clip(omega2, 0.0, None)) / (2 * np.pi)
+    freq = frequencies_hz(omega2)
     phi_full = red.expand(phi)                                     # (ndof, n)
     shapes = phi_full.T.reshape(nmodes, model.n_nodes, 6)
     solver_name = "lapack" if dense_reason else backend_name(opt["solver"])

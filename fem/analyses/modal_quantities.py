@@ -18,6 +18,12 @@ from __future__ import annotations
 import numpy as np
 
 
+def frequencies_hz(omega2) -> np.ndarray:
+    """Frequencies ``sqrt(omega^2) / (2 pi)`` [Hz] of eigenvalues ``omega^2`` [(rad/s)^2]; negative
+    round-off roots give 0."""
+    return np.sqrt(np.clip(np.asarray(omega2, dtype=float), 0.0, None)) / (2.0 * np.pi)
+
+
 def rigid_body_vectors(coords, ref_point, ndof_per_node: int = 6) -> np.ndarray:
     """Rigid-body displacement vectors of a node set.
 
@@ -215,6 +221,7 @@ def pair_modes(freq_a, phi_a, freq_b, phi_b, M=None, rel_tol: float = 1e-6,
 __all__ = [
     "effective_modal_mass",
     "effective_modal_mass_fractions",
+    "frequencies_hz",
     "modal_assurance",
     "pair_modes",
     "participation_factors",
