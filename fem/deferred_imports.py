@@ -13,6 +13,13 @@ wrapper generator, the test tools with ``unittest``, masked arrays, and through 
 read executes the real module in place, so code that uses them sees no difference. Only the
 command line calls it; ``import hullvib`` leaves the caller's process as it is.
 
+``numpy.ma`` is a :class:`_DeferredPackage` holding one name of its own: ``np.unique`` (numpy 2.4)
+asks ``np.ma.is_masked(ar)`` of every array, which would execute the masked-array package (12-15 ms
+with the signature parsing it does at import, on this project's 2-core machine). Until
+``numpy.ma.core`` has run no masked array can exist, so the answer is False; once it has run, the
+question goes to its ``is_masked``. Any other name read runs the real package, which replaces the
+stand-in with the real function.
+
 :func:`defer_asyncio` does the same for the ``asyncio`` package, which pydantic's import would
 otherwise load whole for one question about coroutine functions.
 """
@@ -41,6 +48,13 @@ def defer_numpy_submodules(names=DEFERRED_NUMPY_SUBMODULES) -> list[str]:
             continue
         if spec is None or spec.loader is None:
             continue
+        if name == "ma" and spec.submodule_search_locations:
+            package = _deferred_package(full, spec)
+            package.is_masked = _is_masked_before_numpy_ma
+            sys.modules[full] = package
+            setattr(numpy, name, package)
+            deferred.append(name)
+            continue
         loader = importlib.util.LazyLoader(spec.loader)
         spec.loader = loader
         module = importlib.util.module_from_spec(spec)
@@ -49,6 +63,25 @@ def defer_numpy_submodules(names=DEFERRED_NUMPY_SUBMODULES) -> list[str]:
         setattr(numpy, name, module)        # found as an attribute: numpy.__getattr__ is not called
         deferred.append(name)
     return deferred
+
+
+def _is_masked_before_numpy_ma(x) -> bool:
+    """``numpy.ma.is_masked`` while the masked-array package has not run: no masked array exists
+    before ``numpy.ma.core`` has been executed; after that, its own answer."""
+    core = sys.modules.get("numpy.ma.core")
+    return False if core is None else bool(core.is_masked(x))
+
+
+def _deferred_package(name: str, spec) -> "_DeferredPackage":
+    """A :class:`_DeferredPackage` for the package ``name`` found as ``spec`` (its submodules import
+    through its ``__path__`` without running it)."""
+    package = _DeferredPackage(name)
+    package.__spec__ = spec
+    package.__path__ = list(spec.submodule_search_locations)
+    package.__file__ = spec.origin
+    package.__package__ = name
+    package.__loader__ = spec.loader
+    return package
 
 
 class _DeferredPackage(type(sys)):
@@ -86,12 +119,7 @@ def defer_asyncio() -> bool:
         return False
     if "from ." in source or "import asyncio" in source:
         return False
-    package = _DeferredPackage("asyncio")
-    package.__spec__ = spec
-    package.__path__ = locations
-    package.__file__ = spec.origin
-    package.__package__ = "asyncio"
-    package.__loader__ = spec.loader
+    package = _deferred_package("asyncio", spec)
     sub_spec = importlib.util.spec_from_file_location("asyncio.coroutines", path)
     coroutines = importlib.util.module_from_spec(sub_spec)
     sys.modules["asyncio"] = package

@@ -22,7 +22,9 @@ def test_scipy_import_does_not_execute_the_deferred_submodules():
         deferred = defer_numpy_submodules()
         import scipy.sparse, scipy.sparse.linalg, scipy.linalg
         import importlib.util
-        lazy = [n for n in deferred if isinstance(sys.modules["numpy." + n], importlib.util._LazyModule)]
+        from hullvib.deferred_imports import _DeferredPackage
+        lazy = [n for n in deferred
+                if isinstance(sys.modules["numpy." + n], (importlib.util._LazyModule, _DeferredPackage))]
         print(",".join(sorted(deferred)), "|", ",".join(sorted(lazy)), "|", "charset_normalizer" in sys.modules)
     """)
     deferred, lazy, charset = (part.strip() for part in out.split("|"))
@@ -59,9 +61,40 @@ def test_import_statements_after_deferral_get_the_real_module():
         from numpy.polynomial import legendre
         import numpy.ma as ma
         x, w = legendre.leggauss(2)       # Gauss points +-1/sqrt(3), weights 1
-        print(round(float(abs(x[0]) * 3 ** 0.5), 12), float(w.sum()), ma is numpy.ma, type(ma).__name__)
+        print(round(float(abs(x[0]) * 3 ** 0.5), 12), float(w.sum()), ma is numpy.ma, int(ma.masked_array([4, 6]).sum()),
+              type(ma).__name__)
     """)
-    assert out.split() == ["1.0", "2.0", "True", "module"]
+    assert out.split() == ["1.0", "2.0", "True", "10", "module"]
+
+
+def test_unique_leaves_masked_arrays_unloaded_and_they_work_after():
+    # np.unique asks np.ma.is_masked of its input (numpy 2.4); the expected values by hand
+    out = _python("""
+        import sys
+        from hullvib.deferred_imports import defer_numpy_submodules
+        defer_numpy_submodules()
+        import scipy.sparse
+        import numpy as np
+        u = np.unique(np.array([3, 1, 3, 2]))
+        before = "numpy.ma.core" in sys.modules
+        m = np.ma.masked_array([2, 5, 2, 7], mask=[0, 1, 0, 0])
+        print(u.tolist(), before, np.ma.is_masked(m), np.ma.is_masked(np.ones(2)),
+              np.unique(m).compressed().tolist(), type(np.ma).__name__)
+    """)
+    assert out.strip() == "[1, 2, 3] False True False [2, 7] module"
+
+
+def test_masked_array_core_imported_directly_is_seen_by_the_stand_in():
+    out = _python("""
+        from hullvib.deferred_imports import defer_numpy_submodules
+        defer_numpy_submodules()
+        import numpy as np
+        from numpy.ma.core import masked_array, is_masked
+        m = masked_array([1.0, 2.0], mask=[1, 0])
+        print(np.ma.__dict__.get("is_masked") is not is_masked, np.ma.is_masked(m), int(np.unique(m).count()))
+    """)
+    # the stand-in answers for the real function: True (one masked entry), one unmasked unique value
+    assert out.split() == ["True", "True", "1"]
 
 
 def test_already_imported_submodules_are_left_alone():
