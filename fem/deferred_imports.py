@@ -48,18 +48,16 @@ def defer_numpy_submodules(names=DEFERRED_NUMPY_SUBMODULES) -> list[str]:
             continue
         if spec is None or spec.loader is None:
             continue
-        if name == "ma" and spec.submodule_search_locations:
-            package = _deferred_package(full, spec)
-            package.is_masked = _is_masked_before_numpy_ma
-            sys.modules[full] = package
-            setattr(numpy, name, package)
-            deferred.append(name)
-            continue
-        loader = importlib.util.LazyLoader(spec.loader)
-        spec.loader = loader
-        module = importlib.util.module_from_spec(spec)
+        stand_ins = _STAND_INS.get(name)
+        if stand_ins and spec.submodule_search_locations:
+            module = _deferred_package(full, spec)   # runs on the first name it does not hold
+            vars(module).update(stand_ins)
+        else:
+            loader = importlib.util.LazyLoader(spec.loader)
+            spec.loader = loader
+            module = importlib.util.module_from_spec(spec)
+            loader.exec_module(module)      # registers the deferred execution; runs nothing yet
         sys.modules[full] = module
-        loader.exec_module(module)          # registers the deferred execution; runs nothing yet
         setattr(numpy, name, module)        # found as an attribute: numpy.__getattr__ is not called
         deferred.append(name)
     return deferred
@@ -82,6 +80,10 @@ def _deferred_package(name: str, spec) -> "_DeferredPackage":
     package.__package__ = name
     package.__loader__ = spec.loader
     return package
+
+
+#: names a deferred package answers without running (numpy's own code reads them on hot paths)
+_STAND_INS = {"ma": {"is_masked": _is_masked_before_numpy_ma}}
 
 
 class _DeferredPackage(type(sys)):
