@@ -196,7 +196,8 @@ def _output_folder(case, out: str | None) -> str:
 
 def _start_up_own_process() -> None:
     """Before a command's numerical imports, in the ``hullvib`` command's own process only (not when
-    :func:`main` is called from another program): numpy's optional submodules deferred
+    :func:`main` is called from another program): numpy's optional submodules and the standard
+    library's modules that only SciPy's test and docstring tools import deferred
     (:mod:`hullvib.deferred_imports`), the kernels of small models from the ahead-of-time library
     when ``hullvib warmup`` has built it (:func:`hullvib.compiled.use_library`), and, once numba is
     needed, its cached kernels loaded without its compiler registry
@@ -204,9 +205,10 @@ def _start_up_own_process() -> None:
     if not _OWN_PROCESS:
         return
     from . import compiled, kernel_cache
-    from .deferred_imports import defer_numpy_submodules
+    from .deferred_imports import defer_numpy_submodules, defer_stdlib_modules
     from .kernel_cache import load_cached_kernels_without_refresh
 
+    defer_stdlib_modules()
     defer_numpy_submodules()
     compiled.use_library(kernel_cache.folder())
     compiled.after_numba_import(load_cached_kernels_without_refresh)

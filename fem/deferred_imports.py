@@ -13,7 +13,7 @@ wrapper generator, the test tools with ``unittest``, masked arrays, and through 
 read executes the real module in place, so code that uses them sees no difference. Only the
 command line calls it; ``import hullvib`` leaves the caller's process as it is.
 
-``numpy.ma`` is a :class:`_DeferredPackage` holding one name of its own: ``np.unique`` (numpy 2.4)
+``numpy.ma`` is a :class:`_DeferredModule` holding one name of its own: ``np.unique`` (numpy 2.4)
 asks ``np.ma.is_masked(ar)`` of every array, which would execute the masked-array package (12-15 ms
 with the signature parsing it does at import, on this project's 2-core machine). Until
 ``numpy.ma.core`` has run no masked array can exist, so the answer is False; once it has run, the
@@ -22,6 +22,13 @@ stand-in with the real function.
 
 :func:`defer_asyncio` does the same for the ``asyncio`` package, which pydantic's import would
 otherwise load whole for one question about coroutine functions.
+
+:func:`defer_stdlib_modules` defers the standard-library modules that SciPy's import statements name
+for its test and docstring tools alone (``subprocess`` in ``scipy._lib._testutils``, ``pydoc`` in
+``scipy._lib._docscrape``): each is a :class:`_DeferredModule` whose code runs on the first name read
+from it. An import statement reads only ``__spec__``, which the deferred module holds, so
+``import subprocess`` binds it without running it; :class:`importlib.util.LazyLoader` would run it
+there.
 """
 
 from __future__ import annotations
@@ -31,6 +38,10 @@ import os
 import sys
 
 DEFERRED_NUMPY_SUBMODULES = ("f2py", "testing", "ma", "polynomial", "ctypeslib", "rec", "char", "strings")
+
+#: standard-library modules that ``import scipy.sparse`` imports but no hullvib run uses (SciPy 1.17);
+#: 10-12 ms of a run's start-up on this project's 2-core machine
+DEFERRED_STDLIB_MODULES = ("subprocess", "pydoc")
 
 
 def defer_numpy_submodules(names=DEFERRED_NUMPY_SUBMODULES) -> list[str]:
@@ -50,7 +61,7 @@ def defer_numpy_submodules(names=DEFERRED_NUMPY_SUBMODULES) -> list[str]:
             continue
         stand_ins = _STAND_INS.get(name)
         if stand_ins and spec.submodule_search_locations:
-            module = _deferred_package(full, spec)   # runs on the first name it does not hold
+            module = _deferred_module(full, spec)   # runs on the first name it does not hold
             vars(module).update(stand_ins)
         else:
             loader = importlib.util.LazyLoader(spec.loader)
@@ -70,30 +81,52 @@ def _is_masked_before_numpy_ma(x) -> bool:
     return False if core is None else bool(core.is_masked(x))
 
 
-def _deferred_package(name: str, spec) -> "_DeferredPackage":
-    """A :class:`_DeferredPackage` for the package ``name`` found as ``spec`` (its submodules import
-    through its ``__path__`` without running it)."""
-    package = _DeferredPackage(name)
-    package.__spec__ = spec
-    package.__path__ = list(spec.submodule_search_locations)
-    package.__file__ = spec.origin
-    package.__package__ = name
-    package.__loader__ = spec.loader
-    return package
+def _deferred_module(name: str, spec) -> "_DeferredModule":
+    """A :class:`_DeferredModule` for the module or package ``name`` found as ``spec`` (a package's
+    submodules import through its ``__path__`` without running it)."""
+    module = _DeferredModule(name)
+    module.__spec__ = spec
+    module.__file__ = spec.origin
+    module.__loader__ = spec.loader
+    if spec.submodule_search_locations is not None:
+        module.__path__ = list(spec.submodule_search_locations)
+        module.__package__ = name
+    else:
+        module.__package__ = spec.parent
+    return module
 
 
 #: names a deferred package answers without running (numpy's own code reads them on hot paths)
 _STAND_INS = {"ma": {"is_masked": _is_masked_before_numpy_ma}}
 
 
-class _DeferredPackage(type(sys)):
-    """A package module whose code runs, into this same object, when a name it does not yet hold is
-    first read (the submodules already in it, ``__path__``, ``__spec__`` and ``__file__`` do not count)."""
+def defer_stdlib_modules(names=DEFERRED_STDLIB_MODULES) -> list[str]:
+    """Make each plain module of ``names`` not yet imported a :class:`_DeferredModule`; returns the
+    names deferred."""
+    deferred = []
+    for name in names:
+        if name in sys.modules:
+            continue
+        try:
+            spec = importlib.util.find_spec(name)
+        except (ImportError, ValueError):
+            continue
+        if spec is None or spec.loader is None or spec.submodule_search_locations is not None:
+            continue  # packages keep their usual import
+        sys.modules[name] = _deferred_module(name, spec)
+        deferred.append(name)
+    return deferred
+
+
+class _DeferredModule(type(sys)):
+    """A module or package whose code runs, into this same object, when a name it does not yet hold
+    is first read (what it was made with, ``__spec__``, ``__file__``, ``__path__``, and the
+    submodules already in it do not count)."""
 
     def __getattr__(self, name):
         spec = self.__dict__["__spec__"]
         self.__class__ = type(sys)            # plain module from here on
-        spec.loader.exec_module(self)         # the package's ``__init__`` in this module's namespace
+        spec.loader.exec_module(self)         # the module's code (a package's ``__init__``) in this namespace
         return getattr(self, name)
 
 
@@ -105,7 +138,7 @@ def defer_asyncio() -> bool:
     ``asyncio`` package then imports its event loops with ``ssl``, ``socket`` and
     ``concurrent.futures``: 60-70 ms of ``from pydantic import BaseModel`` (0.15-0.17 s, 0.09 s with
     the deferral, on this project's 2-core machine). Here ``asyncio.coroutines`` (which imports no
-    other part of ``asyncio``) is executed alone and ``asyncio`` is a :class:`_DeferredPackage`
+    other part of ``asyncio``) is executed alone and ``asyncio`` is a :class:`_DeferredModule`
     holding it: any other name read from ``asyncio``, or ``import asyncio`` followed by its use,
     runs the real package in place. Returns whether the deferral was installed (not when ``asyncio``
     is already imported, or its ``coroutines`` has relative imports in this Python)."""
@@ -121,7 +154,7 @@ def defer_asyncio() -> bool:
         return False
     if "from ." in source or "import asyncio" in source:
         return False
-    package = _deferred_package("asyncio", spec)
+    package = _deferred_module("asyncio", spec)
     sub_spec = importlib.util.spec_from_file_location("asyncio.coroutines", path)
     coroutines = importlib.util.module_from_spec(sub_spec)
     sys.modules["asyncio"] = package

@@ -22,9 +22,9 @@ def test_scipy_import_does_not_execute_the_deferred_submodules():
         deferred = defer_numpy_submodules()
         import scipy.sparse, scipy.sparse.linalg, scipy.linalg
         import importlib.util
-        from hullvib.deferred_imports import _DeferredPackage
+        from hullvib.deferred_imports import _DeferredModule
         lazy = [n for n in deferred
-                if isinstance(sys.modules["numpy." + n], (importlib.util._LazyModule, _DeferredPackage))]
+                if isinstance(sys.modules["numpy." + n], (importlib.util._LazyModule, _DeferredModule))]
         print(",".join(sorted(deferred)), "|", ",".join(sorted(lazy)), "|", "charset_normalizer" in sys.modules)
     """)
     deferred, lazy, charset = (part.strip() for part in out.split("|"))
@@ -136,3 +136,33 @@ def test_asyncio_already_imported_is_left_alone():
         print(defer_asyncio(), sys.modules["asyncio"] is asyncio)
     """)
     assert out.split() == ["False", "True"]
+
+
+def test_scipy_import_leaves_the_deferred_stdlib_modules_unexecuted_and_they_work_after():
+    out = _python("""
+        import sys
+        from hullvib.deferred_imports import defer_stdlib_modules, _DeferredModule
+        deferred = defer_stdlib_modules()
+        import scipy.sparse, scipy.sparse.linalg
+        unexecuted = [n for n in deferred if isinstance(sys.modules[n], _DeferredModule)]
+        import subprocess
+        done = subprocess.run([sys.executable, "-c", "print(6 * 7)"], capture_output=True, text=True)
+        import pydoc
+        print(",".join(sorted(deferred)), "|", ",".join(sorted(unexecuted)), "|", done.stdout.strip(),
+              pydoc.getdoc(len) == len.__doc__.strip(), type(subprocess).__name__, sys.modules["subprocess"] is subprocess)
+    """)
+    deferred, unexecuted, rest = (part.strip() for part in out.split("|"))
+    assert deferred == "pydoc,subprocess"
+    assert unexecuted == deferred                 # SciPy's `import subprocess` and `import pydoc` ran neither
+    # 42 by hand; pydoc's docstring of a builtin is its __doc__ without surrounding whitespace
+    assert rest.split() == ["42", "True", "module", "True"]
+
+
+def test_from_import_of_a_deferred_stdlib_module_runs_it():
+    out = _python("""
+        from hullvib.deferred_imports import defer_stdlib_modules
+        defer_stdlib_modules()
+        from subprocess import PIPE, DEVNULL
+        print(PIPE, DEVNULL)
+    """)
+    assert out.split() == ["-1", "-3"]          # the documented values of subprocess.PIPE and DEVNULL
