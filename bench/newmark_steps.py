@@ -43,6 +43,9 @@ import time
 import numpy as np
 import scipy.sparse as sp
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import machine_speed  # noqa: E402
+
 GRID = {"15k": 25, "150k": 53}  # 25^3 = 15,625 and 53^3 = 148,877 DOFs
 F1_HZ = 5.0
 DT = 1.5e-3
@@ -260,7 +263,9 @@ def main() -> None:
     ap.add_argument("--child", nargs=3, metavar=("SIZE", "PATH", "OUTDIR"), help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.hull:
+        print(machine_speed.line(), flush=True)
         hull(args.hull_steps, modes=args.hull_modes)
+        print(machine_speed.line())
         return
     if args.child:
         print(json.dumps(child(args.child[0], args.child[1], args.steps, args.modes, args.child[2])))

@@ -55,6 +55,7 @@ sys.path.insert(0, os.path.join(ROOT, "bench"))
 import box_model  # noqa: E402
 import calculix_input  # noqa: E402
 from hull_modal import copy_hull_cases  # noqa: E402
+import machine_speed  # noqa: E402
 import model_export  # noqa: E402
 
 N_MODES = 25
@@ -263,7 +264,8 @@ def main(argv=None) -> int:
             print(f"{LABELS[peer]}: not run: {why}")
     peers = [q for q in args.peers if status[q] is None]
     print(f"load average at start: {load_average()}", flush=True)
-    report = {"load_average_start": load_average(), "models": {}}
+    report = {"load_average_start": load_average(), "machine_start": machine_speed.measure(), "models": {}}
+    print(machine_speed.line(report["machine_start"]), flush=True)
     for name in args.models:
         with tempfile.TemporaryDirectory(prefix=f"peers_{name}_") as work:
             case, data = prepare_model(name, work)
@@ -295,6 +297,8 @@ def main(argv=None) -> int:
             report["models"][name] = summarise(name, runs, failed, n_mesh)
     report["load_average_end"] = load_average()
     print(f"load average at end: {report['load_average_end']}")
+    report["machine_end"] = machine_speed.measure()
+    print(machine_speed.line(report["machine_end"]))
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(report, fh, indent=2)

@@ -31,6 +31,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from hull_modal import TIMED_CHILD, prepare_case  # noqa: E402
+import machine_speed  # noqa: E402
 
 SIZES = {"15k": None, "146k": 0.06, "1M": 0.022}
 BUMP_STEPS = 100
@@ -76,6 +77,7 @@ def main(argv=None) -> int:
     p.add_argument("--solvers", nargs="+", default=["auto"], help="analysis.solver values")
     p.add_argument("--json", default=None, help="append the rows to this JSON-lines file")
     args = p.parse_args(argv)
+    print(machine_speed.line(), flush=True)
     print(f"{'size':>6} {'solver':>8} {'run':>6} {'DOFs':>9} {'wall s':>7} {'eigen s':>8} {'sturm s':>8} "
           f"{'integr. s':>9} {'peak RSS':>9}  sturm / notes   [load average]")
     for label in args.sizes:
@@ -113,6 +115,7 @@ def main(argv=None) -> int:
                     if args.json:
                         with open(args.json, "a") as fh:
                             fh.write(json.dumps(row) + "\n")
+    print(machine_speed.line())
     return 0
 
 

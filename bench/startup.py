@@ -13,7 +13,9 @@ temporary folder):
   ``pip install -e .``, ``hullvib warmup``; needs the package index, takes minutes), then the
   first and second modal runs in it.
 
-The load average is printed with the figures: on a shared machine wall times follow it.
+The load average and the machine's speed (:mod:`machine_speed`: memory bandwidth, one core's
+matrix-product rate, the cost of a new page) are printed with the figures: on a shared machine
+wall times follow them.
 
 Usage::
 
@@ -31,6 +33,9 @@ import subprocess
 import sys
 import tempfile
 import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import machine_speed  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CASE = os.path.join(ROOT, "cases", "tracked_hull", "modal.toml")
@@ -78,6 +83,7 @@ def main() -> None:
     args = ap.parse_args()
     py = sys.executable
     print(f"load average at start {os.getloadavg()[0]:.2f}")
+    print(machine_speed.line(), flush=True)
     with tempfile.TemporaryDirectory(prefix="hullvib-startup-") as tmp:
         out = os.path.join(tmp, "modal")
         run_modal(py, out, quiet=True)                       # fill caches (kernels, .pyc, page cache)
@@ -96,6 +102,7 @@ def main() -> None:
         for seconds, name in largest:
             print(f"  {seconds:6.3f} s  {name}")
         print(f"load average {os.getloadavg()[0]:.2f}")
+        print(machine_speed.line(), flush=True)
         if args.first_run:
             env = dict(os.environ, NUMBA_CACHE_DIR=os.path.join(tmp, "numba-cache"))
             wall, cpu, _, err = run_modal(py, out, env=env, quiet=True)
