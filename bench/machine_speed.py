@@ -6,9 +6,16 @@ one: the host's other tenants share its memory bus, caches and cores, which the 
 does not see. The benchmarks print these figures beside their own at the start and at the end, so
 that runs taken at different hours can be compared.
 
+:func:`reference` times two operations whose duration the aims of ``docs/performance.md`` were set
+against, on the default hull (``cases/tracked_hull/modal.toml``): cholespy's factorisation of
+``K + |sigma| M`` (0.44 s then) and one SuperLU solve with that matrix, symmetric mode with
+``MMD_AT_PLUS_A`` (6 ms then). Their ratio to those figures says how much slower or faster the
+machine runs than when the aims were set.
+
 Usage::
 
-    python bench/machine_speed.py          # one line
+    python bench/machine_speed.py              # one line
+    python bench/machine_speed.py --reference  # and the two reference operations (about 5 s)
 """
 
 from __future__ import annotations
@@ -69,5 +76,56 @@ def line(speed: dict | None = None) -> str:
             f"{s['gemm_gflop_s']:.1f} GFLOP/s, new 4 KiB page {s['new_page_us']:.2f} us")
 
 
+#: the reference operations' durations when the aims were set (seconds)
+REFERENCE_S = {"cholespy_factor": 0.44, "superlu_solve": 6e-3}
+
+
+def reference() -> dict:
+    """Best-of-five seconds of cholespy's factorisation of the default hull's ``K + |sigma| M``
+    and the best of 20 SuperLU solves with it (one BLAS thread), and their ratios to
+    :data:`REFERENCE_S` (``slowdown``: their geometric mean; 1 is the speed the aims were set at)."""
+    import os
+    import sys
+
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+    from threadpoolctl import threadpool_limits
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    sys.path.insert(0, root)
+    import cholespy
+
+    from hullvib.analyses.eigen import default_shift
+    from hullvib.case import load_case
+    from hullvib.prepare import prepare
+
+    prep = prepare(load_case(os.path.join(root, "cases", "tracked_hull", "modal.toml")))
+    K, M = prep.reduction.ff(prep.K), prep.reduction.ff(prep.M)
+    A = (K + abs(default_shift(K, M)) * M).tocsc()
+    lower = sp.tril(A, format="csc")
+    lower.sort_indices()
+    indptr, indices = lower.indptr.astype(np.int32), lower.indices.astype(np.int32)
+    data = np.ascontiguousarray(lower.data)
+    t_chol = _best(lambda: cholespy.CholeskySolverD(A.shape[0], indptr, indices, data, cholespy.MatrixType.CSC), 5)
+    with threadpool_limits(limits=1, user_api="blas"):
+        lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+        b = np.ones(A.shape[0])
+        t_solve = _best(lambda: lu.solve(b), 20)
+    ratios = [t_chol / REFERENCE_S["cholespy_factor"], t_solve / REFERENCE_S["superlu_solve"]]
+    return {"cholespy_factor_s": t_chol, "superlu_solve_s": t_solve, "slowdown": float(np.sqrt(ratios[0] * ratios[1]))}
+
+
+def reference_line(ref: dict | None = None) -> str:
+    r = reference() if ref is None else ref
+    return (f"reference operations: cholespy factor {r['cholespy_factor_s']:.2f} s (0.44 s when the aims were set), "
+            f"SuperLU solve {1e3 * r['superlu_solve_s']:.1f} ms (6 ms): {r['slowdown']:.1f}x the time then")
+
+
 if __name__ == "__main__":
-    print(line())
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--reference", action="store_true", help="also time the reference operations")
+    print(line(), flush=True)
+    if ap.parse_args().reference:
+        print(reference_line())
