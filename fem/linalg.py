@@ -437,8 +437,16 @@ class _MKLPardiso:
         self.indices = np.ascontiguousarray(upper.indices, dtype=np.int32)
         self.data = np.ascontiguousarray(upper.data, dtype=float)
         self._key = (self.n, hashlib.sha1(self.indptr.tobytes() + self.indices.tobytes()).hexdigest())
-        kept = self._orderings.get(self._key)
-        if kept is None:  # an earlier run on the same mesh (hullvib.ordering_cache)
+        # A factor for many fast solves orders its matrix with PARDISO's own METIS call every time:
+        # analysed with an ordering passed in (iparm(5) = 1), PARDISO solves a single right-hand
+        # side on one thread whatever the thread count, most likely for want of the separator tree
+        # of its own METIS call to share the solve out along (the default hull's K_eff, the same
+        # factor size: 1.0-1.7 ms a solve on two threads with METIS's ordering, 1.5-4.6 ms with that
+        # ordering passed back; docs/performance.md).
+        # Its solves differ between runs at rounding level anyway (iparm(34) below).
+        self.keeps_ordering = self.reproducible
+        kept = self._orderings.get(self._key) if self.keeps_ordering else None
+        if kept is None and self.keeps_ordering:  # an earlier run on the same mesh (hullvib.ordering_cache)
             kept = ordering_cache.load(self._key[1], self.n)
             if kept is not None:
                 self._orderings[self._key] = kept
@@ -456,12 +464,15 @@ class _MKLPardiso:
     def _ordering(self, phase: int) -> np.ndarray:
         """The ``perm`` argument: at the analysis phase the kept ordering of this pattern
         (``iparm(5) = 1``: use it) or an array for METIS to return its ordering in
-        (``iparm(5) = 2``), kept for the next analysis of the pattern."""
+        (``iparm(5) = 2``), kept for the next analysis of the pattern; for a factor that keeps no
+        ordering (``keeps_ordering``), METIS's ordering unseen (``iparm(5) = 0``)."""
         if phase in (11, 12, 13):
-            self.iparm[4] = 1 if self._perm_is_kept else 2
+            self.iparm[4] = 0 if not self.keeps_ordering else 1 if self._perm_is_kept else 2
         return self._perm
 
     def _keep_ordering(self) -> None:
+        if not self.keeps_ordering:
+            return
         if not self._perm_is_kept:
             self._orderings[self._key] = self._perm
             self._perm_is_kept = True
@@ -629,7 +640,8 @@ class _PardisoFactorization(Factorization):
 
     def _solve_threads(self, nrhs: int) -> int | None:
         # a reproducible factor solves a single right-hand side on one thread (its two-thread solve
-        # was no faster); a factor made for fast solves, and every block, on the factor's threads
+        # was no faster: analysed with its kept ordering, PARDISO does not share a single solve out);
+        # a factor made for fast solves, and every block, on the factor's threads
         return 1 if self._h.reproducible and nrhs < 4 else None
 
     def solve(self, b):

@@ -98,3 +98,29 @@ def test_pardiso_with_a_kept_ordering_solves_like_superlu(store):
     assert np.abs(third.solve(b) - reference).max() <= 1e-10 * scale
     key = files[0][:-len(".npy")].split("-", 1)[1]
     assert ordering_cache.load(key, m * m) is not None        # and the new ordering replaced it
+
+
+@pytest.mark.skipif("pardiso" not in available_solvers(), reason="PARDISO (pypardiso/mkl) not installed")
+def test_a_factor_for_fast_solves_orders_afresh(store):
+    from hullvib.linalg import _MKLPardiso
+
+    m = 80                                                    # 6400 unknowns, positive definite
+    lap = sp.diags([-1.0, 2.0, -1.0], [-1, 0, 1], shape=(m, m))
+    A = (sp.kron(lap, sp.eye(m)) + sp.kron(sp.eye(m), lap) + 0.1 * sp.eye(m * m)).tocsr()
+    b = np.random.default_rng(3).standard_normal(m * m)
+    reference = spla.splu(A.tocsc()).solve(b)                 # SciPy's SuperLU, an independent solver
+    _MKLPardiso._orderings.clear()
+    fast = factorize(A, solver="auto", positive_definite=True, reproducible=False)
+    assert fast.name == "pardiso"
+    assert not store.exists() or not os.listdir(store)        # no ordering kept for it
+    # a kept ordering of the same pattern (the unknowns in reverse, which METIS would not give),
+    # as a reproducible factor of an earlier run would leave it: the fast factor does not take it
+    reverse = np.arange(m * m, dtype=np.int32)[::-1].copy()
+    key = factorize(A, solver="pardiso", positive_definite=False)._h._key[1]
+    ordering_cache.store(key, reverse)
+    _MKLPardiso._orderings.clear()                            # as in a new process
+    again = factorize(A, solver="auto", positive_definite=True, reproducible=False)
+    assert not np.array_equal(again._h._perm, reverse)
+    for fact in (fast, again):
+        # two backward-stable direct solvers on a matrix of condition number below 1e4
+        assert np.abs(fact.solve(b) - reference).max() <= 1e-10 * np.abs(reference).max()
