@@ -315,3 +315,51 @@ def test_rayleigh_damping_from_two_frequencies():
     assert (a2, b2) == (0.3, 0.0) and C[0, 0] == pytest.approx(0.3)
     with pytest.raises(InputError):
         rayleigh_damping(K, M)
+
+
+def _dense_newmark(K, M, C, f, dt, nsteps, beta, gamma):
+    """Textbook Newmark-beta in total displacements (Bathe, Finite Element Procedures, 1996,
+    Table 9.3), dense: an independent reference for the sparse integrator."""
+    a0, a1 = 1.0 / (beta * dt * dt), gamma / (beta * dt)
+    a2, a3 = 1.0 / (beta * dt), 1.0 / (2.0 * beta) - 1.0
+    a4, a5 = gamma / beta - 1.0, dt / 2.0 * (gamma / beta - 2.0)
+    K_eff = K + a0 * M + a1 * C
+    n = K.shape[0]
+    u, v = np.zeros(n), np.zeros(n)
+    acc = np.linalg.solve(M, f(0.0) - C @ v - K @ u)
+    U = [u.copy()]
+    for i in range(1, nsteps + 1):
+        r = f(i * dt) + M @ (a0 * u + a2 * v + a3 * acc) + C @ (a1 * u + a4 * v + a5 * acc)
+        u_new = np.linalg.solve(K_eff, r)
+        acc_new = a0 * (u_new - u) - a2 * v - a3 * acc
+        v = v + dt * ((1.0 - gamma) * acc + gamma * acc_new)
+        u, acc = u_new, acc_new
+        U.append(u.copy())
+    return np.array(U)
+
+
+@pytest.mark.parametrize("damping", ["none", "one damper", "rayleigh"])
+def test_long_run_matches_a_dense_textbook_integrator(damping):
+    # 40 free DOFs, 700 steps, undamped, with one discrete damper, or Rayleigh-damped: the sparse
+    # integrator's increment form gives the textbook total form's histories to rounding (both
+    # solve the same equations directly, each step's solve backward-stable)
+    K, _, M, _ = chain(40, consistent=True)
+    n = K.shape[0]
+    if damping == "none":
+        C = None
+    elif damping == "one damper":
+        C = sp.csr_matrix(([150.0, -150.0, -150.0, 150.0], ([10, 10, 11, 11], [10, 11, 10, 11])), shape=(n, n))
+    else:
+        C, _, _ = rayleigh_damping(K, M, freqs_hz=(3.0, 40.0), ratio=0.02)
+    S = np.sin(np.linspace(0.0, 3.0, n)) + 0.2
+
+    def force(t):
+        return S * (math.sin(23.0 * t) + 0.3 * math.cos(61.0 * t))
+
+    dt, nsteps = 1.5e-3, 700
+    opts = NewmarkOptions(dt=dt, duration=nsteps * dt)
+    res = newmark_direct(K, M, C, opts, force=force, output_matrix=sp.identity(n))
+    Cd = np.zeros((n, n)) if C is None else C.toarray()
+    ref = _dense_newmark(K.toarray(), M.toarray(), Cd, force, dt, nsteps, 0.3025, 0.6)
+    assert res.outputs["u"].shape == ref.shape
+    np.testing.assert_allclose(res.outputs["u"], ref, rtol=0, atol=1e-9 * np.abs(ref).max())
