@@ -436,20 +436,14 @@ class _MKLPardiso:
         self.indptr = np.ascontiguousarray(upper.indptr, dtype=np.int32)
         self.indices = np.ascontiguousarray(upper.indices, dtype=np.int32)
         self.data = np.ascontiguousarray(upper.data, dtype=float)
-        self._key = (self.n, hashlib.sha1(self.indptr.tobytes() + self.indices.tobytes()).hexdigest())
-        # A factor for many fast solves orders its matrix with PARDISO's own METIS call every time:
-        # analysed with an ordering passed in (iparm(5) = 1), PARDISO solves a single right-hand
-        # side on one thread whatever the thread count, most likely for want of the separator tree
-        # of its own METIS call to share the solve out along (the default hull's K_eff, the same
-        # factor size: 1.0-1.7 ms a solve on two threads with METIS's ordering, 1.5-4.6 ms with that
-        # ordering passed back; docs/performance.md).
-        # Its solves differ between runs at rounding level anyway (iparm(34) below).
-        self.keeps_ordering = self.reproducible
-        kept = self._orderings.get(self._key) if self.keeps_ordering else None
-        if kept is None and self.keeps_ordering:  # an earlier run on the same mesh (hullvib.ordering_cache)
-            kept = ordering_cache.load(self._key[1], self.n)
-            if kept is not None:
-                self._orderings[self._key] = kept
+        kept = None
+        if self.keeps_ordering:
+            self._key = (self.n, hashlib.sha1(self.indptr.tobytes() + self.indices.tobytes()).hexdigest())
+            kept = self._orderings.get(self._key)
+            if kept is None:  # an earlier run on the same mesh (hullvib.ordering_cache)
+                kept = ordering_cache.load(self._key[1], self.n)
+                if kept is not None:
+                    self._orderings[self._key] = kept
         self._perm = kept if kept is not None else np.zeros(self.n, dtype=np.int32)
         self._perm_is_kept = kept is not None
         self._alive = False
@@ -460,6 +454,17 @@ class _MKLPardiso:
     #: factors that differ at rounding level)
     _orderings: "collections.OrderedDict[tuple, np.ndarray]" = collections.OrderedDict()
     _ORDERINGS_KEPT = 8
+
+    @property
+    def keeps_ordering(self) -> bool:
+        """Whether this factor takes and keeps orderings by pattern. Not a factor for many fast solves
+        (``reproducible=False``), which PARDISO's own METIS call orders every time: analysed with an
+        ordering passed in (``iparm(5) = 1``), PARDISO solves a single right-hand side on one thread
+        whatever the thread count, most likely for want of the separator tree of its own METIS call
+        to share the solve out along (the default hull's ``K_eff``, the same factor size: 1.0-1.7 ms a
+        solve on two threads with METIS's ordering, 1.5-4.6 ms with that ordering passed back;
+        docs/performance.md). Its solves differ between runs at rounding level anyway (``iparm(34)``)."""
+        return self.reproducible
 
     def _ordering(self, phase: int) -> np.ndarray:
         """The ``perm`` argument: at the analysis phase the kept ordering of this pattern
