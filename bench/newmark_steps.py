@@ -21,11 +21,20 @@ cholespy run, relative to their peak), and the modal path (25 modes, or each cou
 the direct run). CPU and wall times are both printed: on a shared
 machine the CPU time is the steadier figure.
 
+``--hull-repeat N`` runs only the direct integration with ``method``/``solver`` left to their
+defaults, as a user run would, ``N`` times, each in its own process, with the machine probe
+(:mod:`machine_speed`) just before each run; it prints each run, then the median and range of the
+integration times and their correlation with the probe's memory copy bandwidth. The direct step
+is one forward and back substitution with a factor of 2.37M entries (19 MB, read twice a step),
+so on a VM whose memory speed changes with its host's other tenants that correlation is the
+figure to read beside the median.
+
 Usage::
 
     python bench/newmark_steps.py                 # 15k and 150k DOFs
     python bench/newmark_steps.py --sizes 15k --steps 300
     python bench/newmark_steps.py --hull [--hull-steps 1000] [--hull-modes 25 100 300 600]
+    python bench/newmark_steps.py --hull-repeat 8 [--hull-steps 1000] [--pause 20]
 """
 
 from __future__ import annotations
@@ -251,17 +260,60 @@ def hull(steps: int, reps: int = 200, modes=(25,)) -> None:
     print(f"load average {os.getloadavg()[0]:.2f}")
 
 
+def hull_direct_once(steps: int) -> dict:
+    """One direct integration of the hull bump with the default method and solver (a child process)."""
+    from hullvib import api
+
+    res = api.run(api.prepare(api.load(_hull_case(steps), base_dir=os.path.dirname(HULL_BUMP))))
+    info = res.summary["solver_info"]
+    return {"integration_s": res.timings["integration"], "solver": info["solver"],
+            "factor_s": info["factor_seconds"]}
+
+
+def hull_repeat(steps: int, repeat: int, pause: float) -> None:
+    """``repeat`` direct runs of the hull bump, each in its own process after a machine probe."""
+    rows = []
+    for i in range(repeat):
+        speed = machine_speed.measure()
+        out = subprocess.run([sys.executable, __file__, "--hull-once", "--hull-steps", str(steps)],
+                             check=True, capture_output=True, text=True).stdout
+        rec = json.loads(out.strip().splitlines()[-1])
+        rec.update(speed)
+        rows.append(rec)
+        print(f"run {i + 1}/{repeat}: {steps} steps integrated in {rec['integration_s']:.2f} s "
+              f"({rec['solver']}, factor {rec['factor_s']:.2f} s); before it {machine_speed.line(speed)}",
+              flush=True)
+        if pause and i + 1 < repeat:
+            time.sleep(pause)
+    t = np.array([r["integration_s"] for r in rows])
+    bw = np.array([r["copy_gb_s"] for r in rows])
+    corr = float(np.corrcoef(t, bw)[0, 1]) if repeat > 2 and t.std() > 0 and bw.std() > 0 else float("nan")
+    print(f"integration of {steps} steps: median {np.median(t):.2f} s, range {t.min():.2f}-{t.max():.2f} s over "
+          f"{repeat} runs; under 4 ms a step (4 s for 1000 steps) in {int(np.count_nonzero(t < 4e-3 * steps))}; correlation with the probe's memory copy "
+          f"bandwidth {corr:+.2f}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--hull", action="store_true", help="the tracked-hull bump instead of the grid model")
     ap.add_argument("--hull-steps", type=int, default=1000)
     ap.add_argument("--hull-modes", type=int, nargs="+", default=[25],
                     help="mode counts of the modal runs compared with the direct one")
+    ap.add_argument("--hull-repeat", type=int, default=0, metavar="N",
+                    help="only the direct integration of the hull bump, N runs in their own processes")
+    ap.add_argument("--pause", type=float, default=0.0, help="seconds between the runs of --hull-repeat")
+    ap.add_argument("--hull-once", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--sizes", default="15k,150k")
     ap.add_argument("--steps", type=int, default=1300)
     ap.add_argument("--modes", type=int, default=25)
     ap.add_argument("--child", nargs=3, metavar=("SIZE", "PATH", "OUTDIR"), help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.hull_once:
+        print(json.dumps(hull_direct_once(args.hull_steps)))
+        return
+    if args.hull_repeat:
+        hull_repeat(args.hull_steps, args.hull_repeat, args.pause)
+        return
     if args.hull:
         print(machine_speed.line(), flush=True)
         hull(args.hull_steps, modes=args.hull_modes)
