@@ -147,6 +147,13 @@ def _hull_case(steps: int, **analysis) -> dict:
     return data
 
 
+def _run_hull_case(steps: int, **analysis):
+    """The hull bump cut to ``steps`` steps with ``analysis`` keys set, run through ``hullvib.api``."""
+    from hullvib import api
+
+    return api.run(api.prepare(api.load(_hull_case(steps, **analysis), base_dir=os.path.dirname(HULL_BUMP))))
+
+
 DISPLACEMENTS = ("ux", "uy", "uz")
 ACCELERATIONS = ("ax", "ay", "az")
 
@@ -168,7 +175,6 @@ def hull(steps: int, reps: int = 200, modes=(25,)) -> None:
     import scipy.sparse.linalg as spla
 
     import hullvib.analyses.newmark as newmark
-    from hullvib import api
     from hullvib.linalg import available_solvers, factorize
 
     captured = {}
@@ -179,12 +185,10 @@ def hull(steps: int, reps: int = 200, modes=(25,)) -> None:
         return original(A, solver=solver, **kw)
 
     newmark.factorize = capture
-    prep = api.prepare(api.load(_hull_case(steps), base_dir=os.path.dirname(HULL_BUMP)))
     runs = {}
     for solver in ["auto"] + [s for s in ("cholespy", "superlu") if s in available_solvers()]:
-        data = _hull_case(steps, solver=solver)
-        c0, w0 = time.process_time(), time.perf_counter()
-        res = api.run(api.prepare(api.load(data, base_dir=os.path.dirname(HULL_BUMP))))
+        c0 = time.process_time()
+        res = _run_hull_case(steps, solver=solver)
         runs[solver] = res
         info = res.summary["solver_info"]
         name = f"{solver} ({info['solver']})" if solver == "auto" else solver
@@ -249,8 +253,7 @@ def hull(steps: int, reps: int = 200, modes=(25,)) -> None:
     ref = next(iter(runs.values()))
     for n in modes:
         c0 = time.process_time()
-        modal = api.run(api.prepare(api.load(_hull_case(steps, method="modal", modes=n),
-                                             base_dir=os.path.dirname(HULL_BUMP))))
+        modal = _run_hull_case(steps, method="modal", modes=n)
         info = modal.summary["solver_info"]
         print(f"modal, {n} modes up to {max(modal.summary['modal_frequencies_hz']):.1f} Hz: eigen "
               f"{modal.timings.get('eigen', float('nan')):.2f} s, stepping {info.get('loop_seconds', float('nan')):.2f} s "
@@ -262,9 +265,7 @@ def hull(steps: int, reps: int = 200, modes=(25,)) -> None:
 
 def hull_direct_once(steps: int) -> dict:
     """One direct integration of the hull bump with the default method and solver (a child process)."""
-    from hullvib import api
-
-    res = api.run(api.prepare(api.load(_hull_case(steps), base_dir=os.path.dirname(HULL_BUMP))))
+    res = _run_hull_case(steps)
     info = res.summary["solver_info"]
     return {"integration_s": res.timings["integration"], "solver": info["solver"],
             "factor_s": info["factor_seconds"]}
@@ -288,9 +289,10 @@ def hull_repeat(steps: int, repeat: int, pause: float) -> None:
     t = np.array([r["integration_s"] for r in rows])
     bw = np.array([r["copy_gb_s"] for r in rows])
     corr = float(np.corrcoef(t, bw)[0, 1]) if repeat > 2 and t.std() > 0 and bw.std() > 0 else float("nan")
+    under = int(np.count_nonzero(t < 4e-3 * steps))
     print(f"integration of {steps} steps: median {np.median(t):.2f} s, range {t.min():.2f}-{t.max():.2f} s over "
-          f"{repeat} runs; under 4 ms a step (4 s for 1000 steps) in {int(np.count_nonzero(t < 4e-3 * steps))}; correlation with the probe's memory copy "
-          f"bandwidth {corr:+.2f}")
+          f"{repeat} runs; under 4 ms a step (4 s for 1000 steps) in {under}; correlation with the probe's "
+          f"memory copy bandwidth {corr:+.2f}")
 
 
 def main() -> None:
