@@ -319,7 +319,9 @@ def test_rayleigh_damping_from_two_frequencies():
 
 def _dense_newmark(K, M, C, f, dt, nsteps, beta, gamma):
     """Textbook Newmark-beta in total displacements (Bathe, Finite Element Procedures, 1996,
-    Table 9.3), dense: an independent reference for the sparse integrator."""
+    Table 9.3), dense: an independent reference for the sparse integrator. Not
+    ``conftest.reference_newmark``: that one is the incremental form (Chopra), the integrator's own,
+    and a long run is where the two forms' rounding would part."""
     a0, a1 = 1.0 / (beta * dt * dt), gamma / (beta * dt)
     a2, a3 = 1.0 / (beta * dt), 1.0 / (2.0 * beta) - 1.0
     a4, a5 = gamma / beta - 1.0, dt / 2.0 * (gamma / beta - 2.0)
